@@ -1,0 +1,50 @@
+# uavland: two commands set everything up on a fresh machine.
+#   make demo   creates .venv if absent, installs uavland, runs the main job
+#   make test   creates .venv if absent, installs, runs lint, docs and the whole test suite
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.uavland-installed
+EXTRAS ?= dev,docs,viz,fast
+
+.PHONY: install demo test lint format docs bench clean urdf
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+
+$(STAMP): $(PY) pyproject.toml
+	$(PY) -m pip install --quiet -e ".[$(EXTRAS)]"
+	@touch $(STAMP)
+
+install: $(STAMP)
+
+demo: install
+	$(VENV)/bin/uavland info
+	$(VENV)/bin/uavland adapt --terrain step:0.05
+	$(VENV)/bin/uavland adapt --terrain slope:10
+
+lint: install
+	$(VENV)/bin/ruff check src tests benchmarks docs examples
+	$(VENV)/bin/ruff format --check src tests benchmarks docs examples
+	$(VENV)/bin/mypy
+
+format: install
+	$(VENV)/bin/ruff format src tests benchmarks docs examples
+	$(VENV)/bin/ruff check --fix src tests benchmarks docs examples
+
+docs: install
+	$(VENV)/bin/sphinx-build -W --keep-going -q -b html docs docs/_build/html
+
+test: lint docs
+	$(PY) -m pytest -q
+
+bench: install
+	$(PY) benchmarks/run_all.py
+
+urdf: install
+	$(VENV)/bin/uavland urdf --out urdf/uav.urdf --gear adaptive
+	$(VENV)/bin/uavland urdf --out urdf/conventional.urdf --gear conventional
+
+clean:
+	rm -rf $(VENV) docs/_build .mypy_cache .ruff_cache .pytest_cache
