@@ -50,3 +50,18 @@ class AdaptationError(UavlandError):
 
 class SimulationDiverged(UavlandError):
     """The integration produced NaN/Inf or a runaway velocity."""
+
+
+class ContactError(SimulationDiverged):
+    """A contact left its valid range: a footpad tunnelled through the terrain."""
+
+
+class InitialPenetrationError(ParameterError):
+    """The initial state has a footpad inside the terrain."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__("state", message)
+
+
+class StableStepWarning(UserWarning):
+    """The time step exceeds the estimated stable step of the stiffest element."""

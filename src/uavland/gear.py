@@ -9,7 +9,7 @@ slope), and each leg's inverse kinematics gives its motor targets. On a step or 
 is exactly the paper's (+-W, +-L, H +- Delta H); on any other terrain every leg gets its own
 depth (beyond the paper).
 
-Limits. The paper states two: |Delta H| <= 0.1 m and |alpha| <= 20 deg. They disagree at
+Limits. The paper states two: ``|Delta H| <= 0.1 m`` and ``|alpha| <= 20 deg``. They disagree at
 20 deg: with L = 0.3 m a 20 deg slope needs Delta H = L tan 20 = 0.109 m. uavland applies each
 where the paper does: the slope limit to the terrain's slope under the footpads, the height
 limit to the height difference of steps (a :class:`~uavland.terrain.Step`, or the step parts

@@ -79,8 +79,8 @@ class VehicleParams:
         footpad_l: The paper's L, footpad offset along y at the nominal pose [m] (0.3).
         footpad_h: The paper's H, depth of the footpad's sole below the body origin at the
             nominal pose [m] (0.4).
-        max_height_difference: Limit |Delta H| of the leg adjustment on a step [m] (0.1).
-        max_slope_deg: Limit |alpha| of the leg adjustment on a slope [deg] (20).
+        max_height_difference: Limit ``|Delta H|`` of the leg adjustment on a step [m] (0.1).
+        max_slope_deg: Limit ``|alpha|`` of the leg adjustment on a slope [deg] (20).
         fuselage_size: Fuselage box (length x, width y, height z) [m]; chosen: a 0.36 m square
             frame of 0.16 m height, the size of a 30 kg-class multirotor's central body.
         hip_attach_radius: Horizontal distance of each hip joint 1 from the body origin, along

@@ -1,0 +1,222 @@
+"""Footpad-terrain contact: Hertz normal force (paper eq. 2) and Stribeck friction (eq. 3).
+
+The laws are pure functions. Each has a scalar kernel (compiled with numba, called by the
+simulation's step kernel) and a vectorised wrapper for arrays; both run the same code.
+
+Normal force, with penetration depth delta [m] (>= 0 in contact) and its rate delta_dot [m/s]
+(> 0 while penetrating):
+
+* Kelvin-Voigt, the paper's law: F_n = K delta^1.5 + D delta_dot;
+* Hunt-Crossley: F_n = K delta^1.5 (1 + c delta_dot), which has no force jump at touchdown.
+
+Both are clamped at zero (the ground never pulls). Friction: the Stribeck coefficient
+
+    mu(v) = mu_s sgn(v) - k1 v + k2 v^3,
+    k1 = 3 (mu_s - mu_m) / (2 v_m),   k2 = (mu_s - mu_m) / (2 v_m^3)
+
+falls from the static mu_s at v = 0 to its minimum mu_m at v = v_m (mu(v_m) = mu_m and
+mu'(v_m) = 0 by the choice of k1 and k2). Above v_m the cubic would grow without bound
+(mu = 3.1 at 10 m/s for mu_s = 0.8, mu_m = 0.6, v_m = 0.1), which is unphysical at the sliding
+speeds of a fast landing, so uavland holds mu = mu_m beyond v_m. sgn is regularised linearly
+over |v| < v_eps, where friction is a stiff viscous law; the simulation integrates it
+implicitly (see :mod:`uavland.simulation`). |F_t| <= mu_s F_n always.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numba as nb
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from uavland.errors import ParameterError
+
+KELVIN_VOIGT = 0
+HUNT_CROSSLEY = 1
+_LAWS = {"kelvin-voigt": KELVIN_VOIGT, "hunt-crossley": HUNT_CROSSLEY}
+
+
+def _check(name: str, value: float, *, positive: bool = False, allow_zero: bool = True) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ParameterError(name, f"must be a finite number, got {value!r}")
+    if positive and (value < 0.0 or (value == 0.0 and not allow_zero)):
+        bound = "> 0" if not allow_zero else ">= 0"
+        raise ParameterError(name, f"must be {bound}, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class ContactParams:
+    """Normal contact law of a footpad sphere against the terrain.
+
+    Attributes:
+        stiffness: Hertz coefficient K [N/m^1.5].
+        damping: Kelvin-Voigt damping D [N s/m] (used by ``law="kelvin-voigt"``).
+        hc_damping: Hunt-Crossley coefficient c [s/m] (used by ``law="hunt-crossley"``).
+        law: ``"kelvin-voigt"`` (the paper's eq. 2) or ``"hunt-crossley"``.
+    """
+
+    stiffness: float = 2.0e7
+    damping: float = 1500.0
+    hc_damping: float = 1.0
+    law: Literal["kelvin-voigt", "hunt-crossley"] = "kelvin-voigt"
+
+    def __post_init__(self) -> None:
+        _check("stiffness", self.stiffness, positive=True, allow_zero=False)
+        _check("damping", self.damping, positive=True)
+        _check("hc_damping", self.hc_damping, positive=True)
+        if self.law not in _LAWS:
+            raise ParameterError("law", f"must be one of {sorted(_LAWS)}, got {self.law!r}")
+
+    @property
+    def law_code(self) -> int:
+        """Integer code of the law for the compiled kernel."""
+        return _LAWS[self.law]
+
+    @classmethod
+    def from_static_penetration(
+        cls, load: float, penetration: float, **kwargs: float | str
+    ) -> ContactParams:
+        """Stiffness giving a chosen static penetration under a load.
+
+        Args:
+            load: Static normal load on one contact [N] (e.g. m g / 4).
+            penetration: Wanted static penetration [m].
+            **kwargs: Other fields.
+        """
+        _check("load", load, positive=True, allow_zero=False)
+        _check("penetration", penetration, positive=True, allow_zero=False)
+        return cls(stiffness=load / penetration**1.5, **kwargs)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class FrictionParams:
+    """Stribeck friction (paper eq. 3).
+
+    Attributes:
+        mu_s: Static coefficient mu_s [-].
+        mu_m: Kinetic coefficient mu_m at the speed of minimum friction [-], <= mu_s.
+        v_m: Speed of minimum friction v_m [m/s].
+        v_eps: Regularisation speed of sgn(v) [m/s], < v_m; below it friction is viscous.
+    """
+
+    mu_s: float = 0.8
+    mu_m: float = 0.6
+    v_m: float = 0.1
+    v_eps: float = 1.0e-3
+
+    def __post_init__(self) -> None:
+        _check("mu_s", self.mu_s, positive=True)
+        _check("mu_m", self.mu_m, positive=True)
+        _check("v_m", self.v_m, positive=True, allow_zero=False)
+        _check("v_eps", self.v_eps, positive=True, allow_zero=False)
+        if self.mu_m > self.mu_s:
+            raise ParameterError("mu_m", f"must be <= mu_s = {self.mu_s}, got {self.mu_m!r}")
+        if self.v_eps >= self.v_m:
+            raise ParameterError("v_eps", f"must be < v_m = {self.v_m} [m/s], got {self.v_eps!r}")
+
+    @property
+    def k1(self) -> float:
+        """k1 = 3 (mu_s - mu_m) / (2 v_m) [s/m]."""
+        return 1.5 * (self.mu_s - self.mu_m) / self.v_m
+
+    @property
+    def k2(self) -> float:
+        """k2 = (mu_s - mu_m) / (2 v_m^3) [s^3/m^3]."""
+        return 0.5 * (self.mu_s - self.mu_m) / self.v_m**3
+
+
+# --------------------------------------------------------------------------- scalar kernels
+@nb.njit(cache=True, fastmath=False)
+def normal_force_scalar(
+    depth: float, depth_rate: float, stiffness: float, damping: float, hc: float, law: int
+) -> float:
+    """Normal force [N] of one contact (0 out of contact, never negative)."""
+    if depth <= 0.0:
+        return 0.0
+    elastic = stiffness * depth * math.sqrt(depth)
+    if law == HUNT_CROSSLEY:
+        force = elastic * (1.0 + hc * depth_rate)
+    else:
+        force = elastic + damping * depth_rate
+    return force if force > 0.0 else 0.0
+
+
+@nb.njit(cache=True, fastmath=False)
+def stribeck_scalar(speed: float, mu_s: float, mu_m: float, v_m: float, v_eps: float) -> float:
+    """Friction coefficient mu(|v|) >= 0 at a slip speed [m/s]."""
+    v = abs(speed)
+    if v >= v_m:
+        return mu_m
+    k1 = 1.5 * (mu_s - mu_m) / v_m
+    k2 = 0.5 * (mu_s - mu_m) / (v_m * v_m * v_m)
+    sgn = v / v_eps if v < v_eps else 1.0
+    mu = mu_s * sgn - k1 * v + k2 * v * v * v
+    return mu if mu > 0.0 else 0.0
+
+
+# --------------------------------------------------------------------------- vectorised API
+def normal_force(
+    depth: ArrayLike, depth_rate: ArrayLike, params: ContactParams
+) -> NDArray[np.float64]:
+    """Normal force [N] for penetration depths [m] and rates [m/s] (broadcast)."""
+    d, r = np.broadcast_arrays(np.asarray(depth, float), np.asarray(depth_rate, float))
+    out = np.empty(d.shape)
+    flat_d, flat_r, flat_o = d.ravel(), r.ravel(), out.reshape(-1)
+    for i in range(flat_d.size):
+        flat_o[i] = normal_force_scalar(
+            flat_d[i],
+            flat_r[i],
+            params.stiffness,
+            params.damping,
+            params.hc_damping,
+            params.law_code,
+        )
+    return out
+
+
+def stribeck_coefficient(speed: ArrayLike, params: FrictionParams) -> NDArray[np.float64]:
+    """Friction coefficient mu(|v|) for slip speeds [m/s] (regularised, held beyond v_m)."""
+    v = np.asarray(speed, float)
+    out = np.empty(v.shape)
+    flat_v, flat_o = v.ravel(), out.reshape(-1)
+    for i in range(flat_v.size):
+        flat_o[i] = stribeck_scalar(flat_v[i], params.mu_s, params.mu_m, params.v_m, params.v_eps)
+    return out
+
+
+def friction_force(
+    slip_velocity: ArrayLike, normal: ArrayLike, params: FrictionParams
+) -> NDArray[np.float64]:
+    """Friction force [N], opposite the tangential slip velocity, shape (..., 3).
+
+    Args:
+        slip_velocity: Velocity of the contact point relative to the ground, (..., 3) [m/s];
+            its normal component is ignored.
+        normal: Normal force magnitudes F_n, broadcast to (...) [N].
+        params: Friction parameters.
+    """
+    v = np.asarray(slip_velocity, float)
+    fn = np.asarray(normal, float)
+    speed = np.linalg.norm(v, axis=-1)
+    mu = stribeck_coefficient(speed, params)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        direction = np.where(speed[..., None] > 0.0, v / speed[..., None], 0.0)
+    return -(mu * fn)[..., None] * direction
+
+
+def hertz_impact(mass: float, speed: float, stiffness: float) -> dict[str, float]:
+    """Analytic undamped Hertz impact of a mass on a half-space (the checks' reference).
+
+    Returns the peak penetration (5 m v0^2 / (4 K))^(2/5) [m], the peak force K d^1.5 [N] and
+    the contact duration 3.2181 (m^2 / (K^2 v0))^(1/5) [s].
+    """
+    peak = (5.0 * mass * speed**2 / (4.0 * stiffness)) ** 0.4
+    return {
+        "peak_penetration": peak,
+        "peak_force": stiffness * peak**1.5,
+        "duration": 3.2181 * (mass**2 / (stiffness**2 * speed)) ** 0.2,
+    }

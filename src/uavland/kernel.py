@@ -1,0 +1,774 @@
+"""The compiled step kernel: kinematics, contact, absorber and servo forces, and integration.
+
+One call of :func:`step_kernel` per time step does everything but the articulated-body
+algorithm, which Pinocchio does (``pin.aba``): it advances the state with the previous
+acceleration (semi-implicit Euler on the Lie group: v += dt a, then q = q (+) dt v, the free
+flyer through SE(3)'s exponential as ``pin.integrate`` does), computes the world placement and
+velocity of every joint and point of interest, the footpad contact forces, the absorber forces
+and the servo torques, and maps all of them to generalized forces with a backward pass over the
+kinematic tree (the transpose of the point Jacobians, never formed).
+
+Everything it needs is packed into three flat arrays (integers, reals, scratch/outputs) whose
+layout :class:`KernelLayout` records, so that the call crosses the Python/numba boundary once,
+cheaply. The kernel is tested against the Pinocchio computations it replaces (placements,
+velocities, Jacobians, ``pin.integrate``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+from numpy.typing import NDArray
+
+from uavland.absorber import absorber_energy_scalar, absorber_force_scalar
+from uavland.contact import stribeck_scalar
+
+# Joint types understood by the kernel.
+J_UNIVERSE, J_FREEFLYER, J_REVOLUTE, J_PRISMATIC = 0, 1, 2, 3
+# Terrain primitives (summed, as uavland.terrain.Compound does).
+T_FLAT, T_STEP, T_SLOPE, T_HEIGHTFIELD = 0, 1, 2, 3
+PRIM_WIDTH = 8
+
+# Header slots of the integer array.
+(
+    H_NJ,
+    H_NPT,
+    H_NC,
+    H_NA,
+    H_NS,
+    H_NPRIM,
+    H_HFNX,
+    H_HFNY,
+    H_LAW,
+    H_NQ,
+    H_NV,
+    I_PARENT,
+    I_JTYPE,
+    I_IDXQ,
+    I_IDXV,
+    I_PTJOINT,
+    I_CPT,
+    I_AUP,
+    I_ALO,
+    I_SQ,
+    I_SV,
+    R_AXIS,
+    R_ROT,
+    R_TRANS,
+    R_PTLOC,
+    R_RADIUS,
+    R_AREST,
+    R_AMAX,
+    R_STARGET,
+    R_SKP,
+    R_SKD,
+    R_STMAX,
+    R_PRIM,
+    R_HFX,
+    R_HFY,
+    R_HFZ,
+    R_PARAMS,
+    R_GINV,
+    W_ROT,
+    W_POS,
+    W_OMEGA,
+    W_VEL,
+    W_F,
+    W_M,
+    W_PTPOS,
+    W_PTVEL,
+    W_PTF,
+    W_PTFD,
+    W_COUT,
+    W_AOUT,
+    W_ENERGY,
+    W_STAU,
+    HEADER_SIZE,
+) = range(53)
+
+# Parameter slots (offset from R_PARAMS).
+P_CK, P_CD, P_CHC, P_MUS, P_MUM, P_VM, P_VEPS, P_AK, P_AD, P_AF0, P_AKS, P_ADS, P_VMAX = range(13)
+N_PARAMS = 13
+
+# Per-contact outputs (offset within a contact's row of W_COUT).
+(
+    C_DEPTH,
+    C_RATE,
+    C_FN,
+    C_FTX,
+    C_FTY,
+    C_FTZ,
+    C_SLIP,
+    C_ACTIVE,
+    C_NX,
+    C_NY,
+    C_NZ,
+    C_GT,
+) = range(12)
+C_WIDTH = 12
+# Per-absorber outputs.
+A_STROKE, A_RATE, A_FORCE = range(3)
+A_WIDTH = 3
+# Energy slots: cumulative dissipation, contact elastic, absorber elastic, cumulative servo
+# work, cumulative external generalized work of the contact+absorber non-dissipative... (see
+# simulation), and a status code.
+E_DISS, E_CONTACT, E_ABSORBER, E_SERVO_WORK, E_STATUS, E_BADINDEX = range(6)
+E_WIDTH = 6
+
+STATUS_OK, STATUS_NONFINITE, STATUS_RUNAWAY = 0, 1, 2
+
+
+@nb.njit(cache=True, inline="always")
+def _cross(
+    a0: float, a1: float, a2: float, b0: float, b1: float, b2: float
+) -> tuple[float, float, float]:
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@nb.njit(cache=True)
+def _terrain(
+    x: float, y: float, ints: NDArray[np.int64], reals: NDArray[np.float64]
+) -> tuple[float, float, float]:
+    """Height and gradient (h, dh/dx, dh/dy) of the packed terrain at (x, y)."""
+    nprim = ints[H_NPRIM]
+    base = ints[R_PRIM]
+    h = 0.0
+    gx = 0.0
+    gy = 0.0
+    for k in range(nprim):
+        o = base + k * PRIM_WIDTH
+        kind = int(reals[o])
+        if kind == T_FLAT:
+            h += reals[o + 1]
+        elif kind == T_STEP:
+            ux, uy, edge, height, b = (
+                reals[o + 1],
+                reals[o + 2],
+                reals[o + 3],
+                reals[o + 4],
+                reals[o + 5],
+            )
+            s = x * ux + y * uy - edge
+            h += b + (height if s >= 0.0 else 0.0)
+        elif kind == T_SLOPE:
+            ux, uy, ox, oy, tn, b = (
+                reals[o + 1],
+                reals[o + 2],
+                reals[o + 3],
+                reals[o + 4],
+                reals[o + 5],
+                reals[o + 6],
+            )
+            h += b + tn * ((x - ox) * ux + (y - oy) * uy)
+            gx += tn * ux
+            gy += tn * uy
+        else:
+            hh, hx, hy = _heightfield(x, y, ints, reals)
+            h += hh
+            gx += hx
+            gy += hy
+    return h, gx, gy
+
+
+@nb.njit(cache=True)
+def _locate(axis: NDArray[np.float64], value: float) -> tuple[int, float, float]:
+    """Cell index, fraction and clamped flag-derivative factor of value on a grid axis."""
+    n = axis.size
+    if value <= axis[0]:
+        return 0, 0.0, 0.0
+    if value >= axis[n - 1]:
+        return n - 2, 1.0, 0.0
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if axis[mid] <= value:
+            lo = mid
+        else:
+            hi = mid
+    width = axis[lo + 1] - axis[lo]
+    return lo, (value - axis[lo]) / width, 1.0 / width
+
+
+@nb.njit(cache=True)
+def _heightfield(
+    x: float, y: float, ints: NDArray[np.int64], reals: NDArray[np.float64]
+) -> tuple[float, float, float]:
+    nx = ints[H_HFNX]
+    ny = ints[H_HFNY]
+    ax = reals[ints[R_HFX] : ints[R_HFX] + nx]
+    ay = reals[ints[R_HFY] : ints[R_HFY] + ny]
+    zo = ints[R_HFZ]
+    i, tx, dx = _locate(ax, x)
+    j, ty, dy = _locate(ay, y)
+    z00 = reals[zo + i * ny + j]
+    z10 = reals[zo + (i + 1) * ny + j]
+    z01 = reals[zo + i * ny + j + 1]
+    z11 = reals[zo + (i + 1) * ny + j + 1]
+    h = (1 - tx) * (1 - ty) * z00 + tx * (1 - ty) * z10 + (1 - tx) * ty * z01 + tx * ty * z11
+    hx = ((1 - ty) * (z10 - z00) + ty * (z11 - z01)) * dx
+    hy = ((1 - tx) * (z01 - z00) + tx * (z11 - z10)) * dy
+    return h, hx, hy
+
+
+@nb.njit(cache=True)
+def _quat_to_rot(qx: float, qy: float, qz: float, qw: float, out: NDArray[np.float64]) -> None:
+    out[0] = 1 - 2 * (qy * qy + qz * qz)
+    out[1] = 2 * (qx * qy - qz * qw)
+    out[2] = 2 * (qx * qz + qy * qw)
+    out[3] = 2 * (qx * qy + qz * qw)
+    out[4] = 1 - 2 * (qx * qx + qz * qz)
+    out[5] = 2 * (qy * qz - qx * qw)
+    out[6] = 2 * (qx * qz - qy * qw)
+    out[7] = 2 * (qy * qz + qx * qw)
+    out[8] = 1 - 2 * (qx * qx + qy * qy)
+
+
+@nb.njit(cache=True)
+def integrate_freeflyer(q: NDArray[np.float64], v: NDArray[np.float64], dt: float) -> None:
+    """q[0:7] <- q[0:7] (+) dt v[0:6] on SE(3), as pin.integrate (v in the local frame)."""
+    wx, wy, wz = v[3] * dt, v[4] * dt, v[5] * dt
+    ux, uy, uz = v[0] * dt, v[1] * dt, v[2] * dt
+    th2 = wx * wx + wy * wy + wz * wz
+    th = math.sqrt(th2)
+    if th < 1e-6:
+        # Taylor expansions of the SE(3) left Jacobian coefficients (error < 1e-18).
+        c1 = 0.5 - th2 / 24.0
+        c2 = 1.0 / 6.0 - th2 / 120.0
+        half_sin = 0.5 - th2 / 48.0
+        cos_half = 1.0 - th2 / 8.0
+    else:
+        c1 = (1.0 - math.cos(th)) / th2
+        c2 = (th - math.sin(th)) / (th2 * th)
+        half_sin = math.sin(0.5 * th) / th
+        cos_half = math.cos(0.5 * th)
+    # V u = u + c1 w x u + c2 w x (w x u)
+    cx, cy, cz = _cross(wx, wy, wz, ux, uy, uz)
+    ccx, ccy, ccz = _cross(wx, wy, wz, cx, cy, cz)
+    tx = ux + c1 * cx + c2 * ccx
+    ty = uy + c1 * cy + c2 * ccy
+    tz = uz + c1 * cz + c2 * ccz
+    qx, qy, qz, qw = q[3], q[4], q[5], q[6]
+    rot = np.empty(9)
+    _quat_to_rot(qx, qy, qz, qw, rot)
+    q[0] += rot[0] * tx + rot[1] * ty + rot[2] * tz
+    q[1] += rot[3] * tx + rot[4] * ty + rot[5] * tz
+    q[2] += rot[6] * tx + rot[7] * ty + rot[8] * tz
+    # quaternion product q * exp(w / 2)
+    ex, ey, ez, ew = half_sin * wx, half_sin * wy, half_sin * wz, cos_half
+    nx = qw * ex + qx * ew + qy * ez - qz * ey
+    ny = qw * ey - qx * ez + qy * ew + qz * ex
+    nz = qw * ez + qx * ey - qy * ex + qz * ew
+    nw = qw * ew - qx * ex - qy * ey - qz * ez
+    norm = math.sqrt(nx * nx + ny * ny + nz * nz + nw * nw)
+    q[3], q[4], q[5], q[6] = nx / norm, ny / norm, nz / norm, nw / norm
+
+
+@nb.njit(cache=True)
+def kinematics(
+    q: NDArray[np.float64],
+    v: NDArray[np.float64],
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+) -> None:
+    """World placement and velocity of every joint and point of interest (into ``work``)."""
+    nj = ints[H_NJ]
+    rot = work[ints[W_ROT] : ints[W_ROT] + 9 * nj]
+    pos = work[ints[W_POS] : ints[W_POS] + 3 * nj]
+    om = work[ints[W_OMEGA] : ints[W_OMEGA] + 3 * nj]
+    vel = work[ints[W_VEL] : ints[W_VEL] + 3 * nj]
+    parent = ints[ints[I_PARENT] : ints[I_PARENT] + nj]
+    jtype = ints[ints[I_JTYPE] : ints[I_JTYPE] + nj]
+    idxq = ints[ints[I_IDXQ] : ints[I_IDXQ] + nj]
+    idxv = ints[ints[I_IDXV] : ints[I_IDXV] + nj]
+    axis = reals[ints[R_AXIS] : ints[R_AXIS] + 3 * nj]
+    prot = reals[ints[R_ROT] : ints[R_ROT] + 9 * nj]
+    ptr = reals[ints[R_TRANS] : ints[R_TRANS] + 3 * nj]
+    for k in range(9):
+        rot[k] = 1.0 if k % 4 == 0 else 0.0
+    for k in range(3):
+        pos[k] = 0.0
+        om[k] = 0.0
+        vel[k] = 0.0
+    tmp = np.empty(9)
+    for j in range(1, nj):
+        t = jtype[j]
+        p = parent[j]
+        r9 = 9 * j
+        r3 = 3 * j
+        if t == J_FREEFLYER:
+            iq = idxq[j]
+            iv = idxv[j]
+            _quat_to_rot(q[iq + 3], q[iq + 4], q[iq + 5], q[iq + 6], tmp)
+            for k in range(9):
+                rot[r9 + k] = tmp[k]
+            for k in range(3):
+                pos[r3 + k] = q[iq + k]
+            for a in range(3):
+                om[r3 + a] = (
+                    tmp[3 * a] * v[iv + 3] + tmp[3 * a + 1] * v[iv + 4] + tmp[3 * a + 2] * v[iv + 5]
+                )
+                vel[r3 + a] = (
+                    tmp[3 * a] * v[iv] + tmp[3 * a + 1] * v[iv + 1] + tmp[3 * a + 2] * v[iv + 2]
+                )
+            continue
+        # parent rotation times placement rotation
+        for a in range(3):
+            for b in range(3):
+                s = 0.0
+                for c in range(3):
+                    s += rot[9 * p + 3 * a + c] * prot[r9 + 3 * c + b]
+                tmp[3 * a + b] = s
+        # origin
+        for a in range(3):
+            s = pos[3 * p + a]
+            for c in range(3):
+                s += rot[9 * p + 3 * a + c] * ptr[r3 + c]
+            pos[r3 + a] = s
+        ax, ay, az = axis[r3], axis[r3 + 1], axis[r3 + 2]
+        # world axis = (R_parent R_placement) axis (the joint motion keeps the axis)
+        wx = tmp[0] * ax + tmp[1] * ay + tmp[2] * az
+        wy = tmp[3] * ax + tmp[4] * ay + tmp[5] * az
+        wz = tmp[6] * ax + tmp[7] * ay + tmp[8] * az
+        qd = v[idxv[j]]
+        qq = q[idxq[j]]
+        dpx = pos[r3] - pos[3 * p]
+        dpy = pos[r3 + 1] - pos[3 * p + 1]
+        dpz = pos[r3 + 2] - pos[3 * p + 2]
+        cx, cy, cz = _cross(om[3 * p], om[3 * p + 1], om[3 * p + 2], dpx, dpy, dpz)
+        vel[r3] = vel[3 * p] + cx
+        vel[r3 + 1] = vel[3 * p + 1] + cy
+        vel[r3 + 2] = vel[3 * p + 2] + cz
+        if t == J_REVOLUTE:
+            # R = tmp * Rodrigues(axis, qq)
+            cq = math.cos(qq)
+            s_ = math.sin(qq)
+            C = 1.0 - cq
+            rr = np.empty(9)
+            rr[0] = cq + ax * ax * C
+            rr[1] = ax * ay * C - az * s_
+            rr[2] = ax * az * C + ay * s_
+            rr[3] = ay * ax * C + az * s_
+            rr[4] = cq + ay * ay * C
+            rr[5] = ay * az * C - ax * s_
+            rr[6] = az * ax * C - ay * s_
+            rr[7] = az * ay * C + ax * s_
+            rr[8] = cq + az * az * C
+            for a in range(3):
+                for b in range(3):
+                    s2 = 0.0
+                    for k in range(3):
+                        s2 += tmp[3 * a + k] * rr[3 * k + b]
+                    rot[r9 + 3 * a + b] = s2
+            om[r3] = om[3 * p] + wx * qd
+            om[r3 + 1] = om[3 * p + 1] + wy * qd
+            om[r3 + 2] = om[3 * p + 2] + wz * qd
+        else:  # prismatic
+            for k in range(9):
+                rot[r9 + k] = tmp[k]
+            pos[r3] += wx * qq
+            pos[r3 + 1] += wy * qq
+            pos[r3 + 2] += wz * qq
+            om[r3] = om[3 * p]
+            om[r3 + 1] = om[3 * p + 1]
+            om[r3 + 2] = om[3 * p + 2]
+            vel[r3] += wx * qd
+            vel[r3 + 1] += wy * qd
+            vel[r3 + 2] += wz * qd
+    # points of interest
+    npt = ints[H_NPT]
+    ptj = ints[ints[I_PTJOINT] : ints[I_PTJOINT] + npt]
+    ploc = reals[ints[R_PTLOC] : ints[R_PTLOC] + 3 * npt]
+    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
+    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
+    for i in range(npt):
+        j = ptj[i]
+        for a in range(3):
+            s = pos[3 * j + a]
+            for c in range(3):
+                s += rot[9 * j + 3 * a + c] * ploc[3 * i + c]
+            ppos[3 * i + a] = s
+        rx = ppos[3 * i] - pos[3 * j]
+        ry = ppos[3 * i + 1] - pos[3 * j + 1]
+        rz = ppos[3 * i + 2] - pos[3 * j + 2]
+        cx, cy, cz = _cross(om[3 * j], om[3 * j + 1], om[3 * j + 2], rx, ry, rz)
+        pvel[3 * i] = vel[3 * j] + cx
+        pvel[3 * i + 1] = vel[3 * j + 1] + cy
+        pvel[3 * i + 2] = vel[3 * j + 2] + cz
+
+
+@nb.njit(cache=True)
+def point_jacobians(
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    points: NDArray[np.int64],
+    out: NDArray[np.float64],
+) -> None:
+    """World-frame linear Jacobians (len(points), 3, nv) of points, after :func:`kinematics`."""
+    nj = ints[H_NJ]
+    parent = ints[ints[I_PARENT] : ints[I_PARENT] + nj]
+    jtype = ints[ints[I_JTYPE] : ints[I_JTYPE] + nj]
+    idxv = ints[ints[I_IDXV] : ints[I_IDXV] + nj]
+    axis = reals[ints[R_AXIS] : ints[R_AXIS] + 3 * nj]
+    prot = reals[ints[R_ROT] : ints[R_ROT] + 9 * nj]
+    rot = work[ints[W_ROT] : ints[W_ROT] + 9 * nj]
+    pos = work[ints[W_POS] : ints[W_POS] + 3 * nj]
+    ptj = ints[ints[I_PTJOINT] : ints[I_PTJOINT] + ints[H_NPT]]
+    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * ints[H_NPT]]
+    out[:] = 0.0
+    for n in range(points.size):
+        i = points[n]
+        px, py, pz = ppos[3 * i], ppos[3 * i + 1], ppos[3 * i + 2]
+        j = ptj[i]
+        while j > 0:
+            t = jtype[j]
+            iv = idxv[j]
+            if t == J_FREEFLYER:
+                rx, ry, rz = px - pos[3 * j], py - pos[3 * j + 1], pz - pos[3 * j + 2]
+                for c in range(3):
+                    ex, ey, ez = rot[9 * j + c], rot[9 * j + 3 + c], rot[9 * j + 6 + c]
+                    out[n, 0, iv + c] = ex
+                    out[n, 1, iv + c] = ey
+                    out[n, 2, iv + c] = ez
+                    cx, cy, cz = _cross(ex, ey, ez, rx, ry, rz)
+                    out[n, 0, iv + 3 + c] = cx
+                    out[n, 1, iv + 3 + c] = cy
+                    out[n, 2, iv + 3 + c] = cz
+            else:
+                p = parent[j]
+                wa = np.zeros(3)
+                for a in range(3):
+                    for b in range(3):
+                        m = 0.0
+                        for c in range(3):
+                            m += rot[9 * p + 3 * a + c] * prot[9 * j + 3 * c + b]
+                        wa[a] += m * axis[3 * j + b]
+                if t == J_REVOLUTE:
+                    cx, cy, cz = _cross(
+                        wa[0],
+                        wa[1],
+                        wa[2],
+                        px - pos[3 * j],
+                        py - pos[3 * j + 1],
+                        pz - pos[3 * j + 2],
+                    )
+                    out[n, 0, iv] = cx
+                    out[n, 1, iv] = cy
+                    out[n, 2, iv] = cz
+                else:
+                    out[n, 0, iv] = wa[0]
+                    out[n, 1, iv] = wa[1]
+                    out[n, 2, iv] = wa[2]
+            j = parent[j]
+
+
+@nb.njit(cache=True)
+def _generalized_forces(
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    tau: NDArray[np.float64],
+) -> None:
+    """Add J^T f of the point forces in work (backward pass over the tree)."""
+    nj = ints[H_NJ]
+    npt = ints[H_NPT]
+    parent = ints[ints[I_PARENT] : ints[I_PARENT] + nj]
+    jtype = ints[ints[I_JTYPE] : ints[I_JTYPE] + nj]
+    idxv = ints[ints[I_IDXV] : ints[I_IDXV] + nj]
+    axis = reals[ints[R_AXIS] : ints[R_AXIS] + 3 * nj]
+    rot = work[ints[W_ROT] : ints[W_ROT] + 9 * nj]
+    pos = work[ints[W_POS] : ints[W_POS] + 3 * nj]
+    fj = work[ints[W_F] : ints[W_F] + 3 * nj]
+    mj = work[ints[W_M] : ints[W_M] + 3 * nj]
+    ptj = ints[ints[I_PTJOINT] : ints[I_PTJOINT] + npt]
+    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
+    pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
+    fj[:] = 0.0
+    mj[:] = 0.0
+    for i in range(npt):
+        f0, f1, f2 = pf[3 * i], pf[3 * i + 1], pf[3 * i + 2]
+        if f0 == 0.0 and f1 == 0.0 and f2 == 0.0:
+            continue
+        j = ptj[i]
+        cx, cy, cz = _cross(
+            ppos[3 * i] - pos[3 * j],
+            ppos[3 * i + 1] - pos[3 * j + 1],
+            ppos[3 * i + 2] - pos[3 * j + 2],
+            f0,
+            f1,
+            f2,
+        )
+        fj[3 * j] += f0
+        fj[3 * j + 1] += f1
+        fj[3 * j + 2] += f2
+        mj[3 * j] += cx
+        mj[3 * j + 1] += cy
+        mj[3 * j + 2] += cz
+    for j in range(nj - 1, 0, -1):
+        t = jtype[j]
+        iv = idxv[j]
+        r3 = 3 * j
+        if t == J_FREEFLYER:
+            for c in range(3):
+                tau[iv + c] += (
+                    rot[9 * j + c] * fj[r3]
+                    + rot[9 * j + 3 + c] * fj[r3 + 1]
+                    + rot[9 * j + 6 + c] * fj[r3 + 2]
+                )
+                tau[iv + 3 + c] += (
+                    rot[9 * j + c] * mj[r3]
+                    + rot[9 * j + 3 + c] * mj[r3 + 1]
+                    + rot[9 * j + 6 + c] * mj[r3 + 2]
+                )
+        else:
+            # world axis: the joint frame's rotation times the local axis (the motion keeps it)
+            ax, ay, az = axis[r3], axis[r3 + 1], axis[r3 + 2]
+            wx = rot[9 * j] * ax + rot[9 * j + 1] * ay + rot[9 * j + 2] * az
+            wy = rot[9 * j + 3] * ax + rot[9 * j + 4] * ay + rot[9 * j + 5] * az
+            wz = rot[9 * j + 6] * ax + rot[9 * j + 7] * ay + rot[9 * j + 8] * az
+            if t == J_REVOLUTE:
+                tau[iv] += wx * mj[r3] + wy * mj[r3 + 1] + wz * mj[r3 + 2]
+            else:
+                tau[iv] += wx * fj[r3] + wy * fj[r3 + 1] + wz * fj[r3 + 2]
+        p = parent[j]
+        if p > 0:
+            cx, cy, cz = _cross(
+                pos[r3] - pos[3 * p],
+                pos[r3 + 1] - pos[3 * p + 1],
+                pos[r3 + 2] - pos[3 * p + 2],
+                fj[r3],
+                fj[r3 + 1],
+                fj[r3 + 2],
+            )
+            fj[3 * p] += fj[r3]
+            fj[3 * p + 1] += fj[r3 + 1]
+            fj[3 * p + 2] += fj[r3 + 2]
+            mj[3 * p] += mj[r3] + cx
+            mj[3 * p + 1] += mj[r3 + 1] + cy
+            mj[3 * p + 2] += mj[r3 + 2] + cz
+
+
+@nb.njit(cache=True)
+def step_kernel(
+    q: NDArray[np.float64],
+    v: NDArray[np.float64],
+    a: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    dt: float,
+    advance: bool,
+) -> int:
+    """Advance by dt with acceleration ``a`` (if ``advance``), then compute ``tau``.
+
+    Returns a status code: 0 ok, 1 non-finite state, 2 runaway velocity.
+    """
+    nq = ints[H_NQ]
+    nv = ints[H_NV]
+    nj = ints[H_NJ]
+    npt = ints[H_NPT]
+    nc = ints[H_NC]
+    na = ints[H_NA]
+    ns = ints[H_NS]
+    par = ints[R_PARAMS]
+    energy = work[ints[W_ENERGY] : ints[W_ENERGY] + E_WIDTH]
+    stau = work[ints[W_STAU] : ints[W_STAU] + ns]
+    sq = ints[ints[I_SQ] : ints[I_SQ] + ns]
+    sv = ints[ints[I_SV] : ints[I_SV] + ns]
+    skd = reals[ints[R_SKD] : ints[R_SKD] + ns]
+    pfd = work[ints[W_PTFD] : ints[W_PTFD] + 3 * npt]
+    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
+    jtype = ints[ints[I_JTYPE] : ints[I_JTYPE] + nj]
+    idxq = ints[ints[I_IDXQ] : ints[I_IDXQ] + nj]
+    idxv = ints[ints[I_IDXV] : ints[I_IDXV] + nj]
+    if advance:
+        for i in range(nv):
+            v[i] += dt * a[i]
+        # servo work with the implicit damping part (-Kd dt a) included: tau_n . v_{n+1} dt
+        w = 0.0
+        for k in range(ns):
+            w += (stau[k] - skd[k] * dt * a[sv[k]]) * v[sv[k]]
+        energy[E_SERVO_WORK] += dt * w
+        for j in range(1, nj):
+            if jtype[j] == J_FREEFLYER:
+                integrate_freeflyer(q[idxq[j] : idxq[j] + 7], v[idxv[j] : idxv[j] + 6], dt)
+            else:
+                q[idxq[j]] += dt * v[idxv[j]]
+    # guards
+    vmax = reals[par + P_VMAX]
+    for i in range(nq):
+        if not math.isfinite(q[i]):
+            energy[E_BADINDEX] = i
+            return STATUS_NONFINITE
+    for i in range(nv):
+        if not math.isfinite(v[i]):
+            energy[E_BADINDEX] = nq + i
+            return STATUS_NONFINITE
+        if abs(v[i]) > vmax:
+            energy[E_BADINDEX] = nq + i
+            return STATUS_RUNAWAY
+    kinematics(q, v, ints, reals, work)
+    if advance:
+        d = 0.0
+        for i in range(3 * npt):
+            d -= pfd[i] * pvel[i]
+        energy[E_DISS] += dt * d
+    pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
+    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
+    pf[:] = 0.0
+    pfd[:] = 0.0
+    # ---- contacts
+    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
+    rad = reals[ints[R_RADIUS] : ints[R_RADIUS] + nc]
+    cout = work[ints[W_COUT] : ints[W_COUT] + C_WIDTH * nc]
+    ginv = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc]
+    ck, cd, chc = reals[par + P_CK], reals[par + P_CD], reals[par + P_CHC]
+    mus, mum, vm, veps = (
+        reals[par + P_MUS],
+        reals[par + P_MUM],
+        reals[par + P_VM],
+        reals[par + P_VEPS],
+    )
+    law = ints[H_LAW]
+    e_contact = 0.0
+    for c in range(nc):
+        i = cpt[c]
+        px, py, pz = ppos[3 * i], ppos[3 * i + 1], ppos[3 * i + 2]
+        vx, vy, vz = pvel[3 * i], pvel[3 * i + 1], pvel[3 * i + 2]
+        h, gx, gy = _terrain(px, py, ints, reals)
+        inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+        nx, ny, nz = -gx * inv, -gy * inv, inv
+        depth = rad[c] - (pz - h) * nz
+        o = C_WIDTH * c
+        cout[o + C_DEPTH] = depth
+        cout[o + C_NX] = nx
+        cout[o + C_NY] = ny
+        cout[o + C_NZ] = nz
+        if depth <= 0.0:
+            cout[o + C_RATE] = 0.0
+            cout[o + C_FN] = 0.0
+            cout[o + C_FTX] = 0.0
+            cout[o + C_FTY] = 0.0
+            cout[o + C_FTZ] = 0.0
+            cout[o + C_SLIP] = 0.0
+            cout[o + C_ACTIVE] = 0.0
+            continue
+        vn = vx * nx + vy * ny + vz * nz
+        rate = -vn
+        # inverse effective mass of the footpad along the normal and in the tangent plane
+        g = ginv[9 * c : 9 * c + 9]
+        gnn = (
+            nx * (g[0] * nx + g[1] * ny + g[2] * nz)
+            + ny * (g[3] * nx + g[4] * ny + g[5] * nz)
+            + nz * (g[6] * nx + g[7] * ny + g[8] * nz)
+        )
+        gt = 0.5 * (g[0] + g[4] + g[8] - gnn)
+        cout[o + C_GT] = gt
+        elastic = ck * depth * math.sqrt(depth)
+        # The damping term, integrated implicitly (backward Euler along the normal with the
+        # footpad's effective mass): c_n rate / (1 + dt c_n g_n), c_n = D (Kelvin-Voigt) or
+        # K delta^1.5 c (Hunt-Crossley).
+        cn = chc * elastic if law == 1 else cd
+        fn = elastic + cn * rate / (1.0 + dt * cn * gnn)
+        if fn < 0.0:
+            fn = 0.0
+        e_contact += 0.4 * ck * depth * depth * math.sqrt(depth)
+        # Dissipative part: the damping term, or minus the elastic term where the clamp at
+        # zero cuts it (fast separation), so the energy budget stays exact.
+        fdamp = fn - elastic
+        tx, ty, tz = vx - vn * nx, vy - vn * ny, vz - vn * nz
+        slip = math.sqrt(tx * tx + ty * ty + tz * tz)
+        ftx = 0.0
+        fty = 0.0
+        ftz = 0.0
+        if slip > 0.0 and fn > 0.0:
+            mu = stribeck_scalar(slip, mus, mum, vm, veps)
+            coef = mu * fn / slip
+            # Backward Euler of the secant damper: F = -c v / (1 + dt c g_t); bounded by mu F_n.
+            scale = -coef / (1.0 + dt * coef * gt)
+            ftx, fty, ftz = scale * tx, scale * ty, scale * tz
+        cout[o + C_RATE] = rate
+        cout[o + C_FN] = fn
+        cout[o + C_FTX] = ftx
+        cout[o + C_FTY] = fty
+        cout[o + C_FTZ] = ftz
+        cout[o + C_SLIP] = slip
+        cout[o + C_ACTIVE] = 1.0
+        pf[3 * i] += fn * nx + ftx
+        pf[3 * i + 1] += fn * ny + fty
+        pf[3 * i + 2] += fn * nz + ftz
+        pfd[3 * i] += fdamp * nx + ftx
+        pfd[3 * i + 1] += fdamp * ny + fty
+        pfd[3 * i + 2] += fdamp * nz + ftz
+    energy[E_CONTACT] = e_contact
+    # ---- absorbers
+    aup = ints[ints[I_AUP] : ints[I_AUP] + na]
+    alo = ints[ints[I_ALO] : ints[I_ALO] + na]
+    arest = reals[ints[R_AREST] : ints[R_AREST] + na]
+    amax = reals[ints[R_AMAX] : ints[R_AMAX] + na]
+    aout = work[ints[W_AOUT] : ints[W_AOUT] + A_WIDTH * na]
+    ak, ad, af0, aks, ads = (
+        reals[par + P_AK],
+        reals[par + P_AD],
+        reals[par + P_AF0],
+        reals[par + P_AKS],
+        reals[par + P_ADS],
+    )
+    e_abs = 0.0
+    for k in range(na):
+        u = aup[k]
+        lo = alo[k]
+        dx = ppos[3 * lo] - ppos[3 * u]
+        dy = ppos[3 * lo + 1] - ppos[3 * u + 1]
+        dz = ppos[3 * lo + 2] - ppos[3 * u + 2]
+        length = math.sqrt(dx * dx + dy * dy + dz * dz)
+        ux, uy, uz = dx / length, dy / length, dz / length
+        rate = -(
+            ux * (pvel[3 * lo] - pvel[3 * u])
+            + uy * (pvel[3 * lo + 1] - pvel[3 * u + 1])
+            + uz * (pvel[3 * lo + 2] - pvel[3 * u + 2])
+        )
+        stroke = arest[k] - length
+        force = absorber_force_scalar(stroke, rate, amax[k], ak, ad, af0, aks, ads)
+        fd = ad * rate
+        if stroke < 0.0 or stroke > amax[k]:
+            fd += ads * rate
+        e_abs += absorber_energy_scalar(stroke, amax[k], ak, af0, aks)
+        aout[A_WIDTH * k + A_STROKE] = stroke
+        aout[A_WIDTH * k + A_RATE] = rate
+        aout[A_WIDTH * k + A_FORCE] = force
+        pf[3 * lo] += force * ux
+        pf[3 * lo + 1] += force * uy
+        pf[3 * lo + 2] += force * uz
+        pf[3 * u] -= force * ux
+        pf[3 * u + 1] -= force * uy
+        pf[3 * u + 2] -= force * uz
+        pfd[3 * lo] += fd * ux
+        pfd[3 * lo + 1] += fd * uy
+        pfd[3 * lo + 2] += fd * uz
+        pfd[3 * u] -= fd * ux
+        pfd[3 * u + 1] -= fd * uy
+        pfd[3 * u + 2] -= fd * uz
+    energy[E_ABSORBER] = e_abs
+    # ---- generalized forces
+    for i in range(nv):
+        tau[i] = 0.0
+    _generalized_forces(ints, reals, work, tau)
+    # ---- servos (explicit PD part; the damping's implicit part is in the armature)
+    starget = reals[ints[R_STARGET] : ints[R_STARGET] + ns]
+    skp = reals[ints[R_SKP] : ints[R_SKP] + ns]
+    stmax = reals[ints[R_STMAX] : ints[R_STMAX] + ns]
+    for k in range(ns):
+        t = skp[k] * (starget[k] - q[sq[k]]) - skd[k] * v[sv[k]]
+        if t > stmax[k]:
+            t = stmax[k]
+        elif t < -stmax[k]:
+            t = -stmax[k]
+        stau[k] = t
+        tau[sv[k]] += t
+    return STATUS_OK

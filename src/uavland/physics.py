@@ -1,0 +1,67 @@
+"""The physical parameters of a simulation, bundled: contact, friction, absorbers, servos.
+
+The paper gives none of these values. The defaults are physically plausible starting values
+(their reasons are in each class's docstring and in ``docs/physics.rst``); the calibration
+against the paper's published figures replaces them in :meth:`Physics.paper`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+from uavland.absorber import AbsorberParams
+from uavland.actuators import ServoParams
+from uavland.contact import ContactParams, FrictionParams
+from uavland.errors import ParameterError
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class Physics:
+    """Everything a :class:`~uavland.simulation.Simulation` needs beyond the vehicle.
+
+    Attributes:
+        contact: Normal contact law.
+        friction: Stribeck friction.
+        absorber: Shock-absorber law.
+        servo: Motor joint control.
+        gravity: Gravitational acceleration g [m/s^2], acting along -z.
+        max_speed: Any generalized velocity beyond this is a runaway [m/s or rad/s].
+    """
+
+    contact: ContactParams = field(default_factory=ContactParams)
+    friction: FrictionParams = field(default_factory=FrictionParams)
+    absorber: AbsorberParams = field(default_factory=AbsorberParams)
+    servo: ServoParams = field(default_factory=ServoParams)
+    gravity: float = 9.81
+    max_speed: float = 1.0e3
+
+    def __post_init__(self) -> None:
+        for name, kind in (
+            ("contact", ContactParams),
+            ("friction", FrictionParams),
+            ("absorber", AbsorberParams),
+            ("servo", ServoParams),
+        ):
+            if not isinstance(getattr(self, name), kind):
+                raise ParameterError(
+                    name, f"must be a {kind.__name__}, got {getattr(self, name)!r}"
+                )
+        if not (math.isfinite(self.gravity) and self.gravity >= 0.0):
+            raise ParameterError("gravity", f"must be >= 0 [m/s^2], got {self.gravity!r}")
+        if not (math.isfinite(self.max_speed) and self.max_speed > 0.0):
+            raise ParameterError("max_speed", f"must be > 0, got {self.max_speed!r}")
+
+    @classmethod
+    def paper(cls) -> Physics:
+        """The defaults used for the paper's UAV."""
+        return cls()
+
+    def replace(self, **changes: Any) -> Physics:
+        """A copy with some fields changed."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested plain dictionary of all parameters."""
+        return asdict(self)

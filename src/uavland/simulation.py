@@ -1,0 +1,664 @@
+"""Simulation: a vehicle on a terrain under the physics, advanced by semi-implicit Euler.
+
+One step (the design's choice, on the Lie group of the configuration)::
+
+    tau = contact + absorber + servo forces at (q, v)     (compiled kernel, J^T f by a tree pass)
+    a   = ABA(q, v, tau)                                  (Pinocchio, gravity included)
+    v  += dt a ;  q = q (+) dt v                          (pin.integrate's SE(3) exponential)
+
+The stiff linear dampers are integrated implicitly so that large steps stay clean:
+
+* the servos' derivative gain Kd enters the joint armature as dt Kd, so ABA solves
+  (M + dt Kd) a = tau - C - Kd v: exactly backward Euler of the damping torque;
+* friction is integrated as a backward-Euler secant damper on each footpad with its tangential
+  inverse effective mass g_t = t^T (J M^-1 J^T) t, refreshed every millisecond of contact from
+  ``pin.computeMinverse``: F = -c v / (1 + dt c g_t) with c = mu(|v|) F_n / |v|, which never
+  exceeds mu_s F_n, tends to the explicit law when dt c g_t << 1, and stops a sticking footpad
+  in one step instead of making it chatter.
+
+Guards: NaN/Inf or a runaway velocity raise :class:`~uavland.errors.SimulationDiverged` with the
+time, the step and the offending coordinates; a footpad deeper than its radius raises
+:class:`~uavland.errors.ContactError` (tunnelling); a footpad inside the terrain at the start
+raises :class:`~uavland.errors.InitialPenetrationError`; a step beyond the estimated stable step
+warns with :class:`~uavland.errors.StableStepWarning`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from uavland import kernel as K
+from uavland.errors import (
+    ContactError,
+    InitialPenetrationError,
+    ModelError,
+    ParameterError,
+    SimulationDiverged,
+    StableStepWarning,
+)
+from uavland.physics import Physics
+from uavland.terrain import Compound, Flat, Heightfield, Slope, Step, Terrain
+from uavland.trajectory import Trajectory
+from uavland.vehicle.model import Vehicle
+
+#: A footpad may start this far inside the terrain [m] (round-off of a placement on the surface).
+INITIAL_PENETRATION_TOLERANCE_M = 1e-7
+#: Refresh period of the contact effective masses while in contact [s]: the configuration
+#: barely changes in 1 ms, and the refresh costs about one ABA call.
+EFFECTIVE_MASS_REFRESH_S = 1e-3
+#: Effective masses are refreshed while a footpad is within this of the terrain [m]: farther
+#: than a footpad travels in one refresh period at 20 m/s.
+CONTACT_PROXIMITY_M = 0.05
+#: Safety factor on the explicit stability limit 2 / omega for the stable-step estimate.
+STABLE_STEP_SAFETY = 0.5
+
+StopCondition = Callable[[float, NDArray[np.float64], NDArray[np.float64]], bool]
+
+
+@dataclass(frozen=True, slots=True)
+class State:
+    """A simulation state.
+
+    Attributes:
+        t: Time [s].
+        q: Configuration (Pinocchio's: base position, base quaternion x y z w, joints).
+        v: Velocity (Pinocchio's: base linear and angular velocity in the base frame, joints).
+    """
+
+    t: float
+    q: NDArray[np.float64]
+    v: NDArray[np.float64]
+
+    @classmethod
+    def at_rest(cls, q: ArrayLike, t: float = 0.0) -> State:
+        """A state at configuration q with zero velocity."""
+        qq = np.array(q, dtype=float)
+        return cls(t, qq, np.zeros(0))
+
+
+def _joint_code(joint: pin.JointModel) -> tuple[int, NDArray[np.float64]]:
+    name = joint.shortname()
+    axes = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+    if name == "JointModelFreeFlyer":
+        return K.J_FREEFLYER, np.zeros(3)
+    if name.startswith("JointModelR") and name[-1] in axes and len(name) == len("JointModelRX"):
+        return K.J_REVOLUTE, np.array(axes[name[-1]])
+    if name == "JointModelRevoluteUnaligned":
+        return K.J_REVOLUTE, np.array(joint.axis, dtype=float)
+    if name.startswith("JointModelP") and name[-1] in axes and len(name) == len("JointModelPX"):
+        return K.J_PRISMATIC, np.array(axes[name[-1]])
+    if name == "JointModelPrismaticUnaligned":
+        return K.J_PRISMATIC, np.array(joint.axis, dtype=float)
+    raise ModelError(
+        f"joint type {name} is not supported by the step kernel (free flyer, revolute and "
+        "prismatic joints are)"
+    )
+
+
+def pack_terrain(terrain: Terrain) -> tuple[NDArray[np.float64], Heightfield | None]:
+    """Primitive rows (n, 8) of a terrain for the kernel, and its heightfield if any."""
+    rows: list[list[float]] = []
+    fields: list[Heightfield] = []
+
+    def visit(t: Terrain) -> None:
+        if isinstance(t, Flat):
+            rows.append([K.T_FLAT, t.base_height])
+        elif isinstance(t, Step):
+            ux, uy = t.direction
+            rows.append([K.T_STEP, ux, uy, t.edge, t.step_height, t.base_height])
+        elif isinstance(t, Slope):
+            ux, uy = t.direction
+            rows.append(
+                [
+                    K.T_SLOPE,
+                    ux,
+                    uy,
+                    t.origin[0],
+                    t.origin[1],
+                    math.tan(math.radians(t.angle_deg)),
+                    t.base_height,
+                ]
+            )
+        elif isinstance(t, Compound):
+            for part in t.terrains:
+                visit(part)
+        elif isinstance(t, Heightfield):
+            rows.append([K.T_HEIGHTFIELD])
+            fields.append(t)
+        else:
+            raise ParameterError(
+                "terrain",
+                f"{type(t).__name__} has no compiled form (supported: Flat, Step, "
+                "Slope, Compound, Heightfield)",
+            )
+
+    visit(terrain)
+    if len(fields) > 1:
+        raise ParameterError("terrain", "at most one Heightfield per terrain is supported")
+    out = np.zeros((len(rows), K.PRIM_WIDTH))
+    for i, row in enumerate(rows):
+        out[i, : len(row)] = row
+    return out, (fields[0] if fields else None)
+
+
+class _Packer:
+    """Builds the kernel's flat integer / real / work arrays and records the offsets."""
+
+    def __init__(self) -> None:
+        self.header = np.zeros(K.HEADER_SIZE, dtype=np.int64)
+        self.int_parts: list[NDArray[np.int64]] = []
+        self.real_parts: list[NDArray[np.float64]] = []
+        self.n_int = K.HEADER_SIZE
+        self.n_real = 0
+        self.n_work = 0
+
+    def ints(self, slot: int, values: ArrayLike) -> None:
+        arr = np.asarray(values, dtype=np.int64).ravel()
+        self.header[slot] = self.n_int
+        self.int_parts.append(arr)
+        self.n_int += arr.size
+
+    def reals(self, slot: int, values: ArrayLike) -> None:
+        arr = np.asarray(values, dtype=np.float64).ravel()
+        self.header[slot] = self.n_real
+        self.real_parts.append(arr)
+        self.n_real += arr.size
+
+    def work(self, slot: int, size: int) -> None:
+        self.header[slot] = self.n_work
+        self.n_work += size
+
+    def build(self) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+        ints = np.concatenate([self.header, *self.int_parts]) if self.int_parts else self.header
+        reals = np.concatenate(self.real_parts) if self.real_parts else np.zeros(0)
+        return ints, reals, np.zeros(max(self.n_work, 1))
+
+
+class Simulation:
+    """A vehicle on a terrain under given physics, with a fixed time step.
+
+    Args:
+        vehicle: The vehicle.
+        terrain: The terrain.
+        physics: Physical parameters; default :meth:`Physics.paper`.
+        dt: Time step [s].
+        targets: Motor joint targets: a vector over the vehicle's joints (``nq - 7`` values,
+            e.g. ``Adaptation.motor_targets(vehicle)``); default the nominal pose.
+        warn_stable_step: Warn when dt exceeds the estimated stable step.
+    """
+
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        terrain: Terrain,
+        physics: Physics | None = None,
+        dt: float = 2e-4,
+        targets: ArrayLike | None = None,
+        warn_stable_step: bool = True,
+    ) -> None:
+        """Set up the compiled model (see the class docstring for the arguments)."""
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 0.0 < dt <= 0.01):
+            raise ParameterError("dt", f"must be in (0, 0.01] [s], got {dt!r}")
+        self.vehicle = vehicle
+        self.terrain = terrain
+        self.physics = physics or Physics.paper()
+        self.dt = float(dt)
+        full_targets = vehicle.nominal_configuration()
+        if targets is not None:
+            t = np.asarray(targets, dtype=float).ravel()
+            if t.shape != (vehicle.nq - 7,):
+                raise ParameterError(
+                    "targets", f"must hold {vehicle.nq - 7} joint values, got {t.shape}"
+                )
+            full_targets[7:] = t
+        self.targets = full_targets
+        self._build_model()
+        self._pack()
+        self.stable_step = self.estimate_stable_step()
+        if warn_stable_step and self.dt > self.stable_step:
+            warnings.warn(
+                f"dt = {self.dt:g} s exceeds the estimated stable step {self.stable_step:.3g} s "
+                f"({self._stable_step_cause}); expect divergence or inaccuracy",
+                StableStepWarning,
+                stacklevel=2,
+            )
+
+    # ------------------------------------------------------------------------ setup
+    def _build_model(self) -> None:
+        vehicle = self.vehicle
+        servo = self.physics.servo
+        base = vehicle.model
+        motor_joint_ids: list[int] = []
+        for leg in vehicle.legs:
+            motor_joint_ids += [base.getJointId(n) for n in leg.joint_names[:3]]
+        self.locked = servo.mode == "locked" and bool(motor_joint_ids)
+        if self.locked:
+            model = pin.buildReducedModel(base, motor_joint_ids, self.targets)
+        else:
+            model = base.copy()
+        model.gravity.linear = np.array([0.0, 0.0, -self.physics.gravity])
+        # Map the full configuration's joints to this model's (by name).
+        self._q_map: list[tuple[int, int, int]] = []  # (full idx_q, model idx_q, nq)
+        self._v_map: list[tuple[int, int, int]] = []
+        for j in range(1, model.njoints):
+            name = model.names[j]
+            fj = base.getJointId(name)
+            self._q_map.append((base.joints[fj].idx_q, model.joints[j].idx_q, model.joints[j].nq))
+            self._v_map.append((base.joints[fj].idx_v, model.joints[j].idx_v, model.joints[j].nv))
+        self.servo_idx: list[tuple[int, int, float]] = []  # (model idx_q, model idx_v, target)
+        tmax = servo.torque_limit
+        if tmax is None:
+            tmax = vehicle.params.motor_torque_limit if vehicle.params else 1e9
+        self.torque_limit = float(tmax)
+        if not self.locked and servo.mode == "servo":
+            for jid in motor_joint_ids:
+                mj = model.getJointId(base.names[jid])
+                self.servo_idx.append(
+                    (
+                        model.joints[mj].idx_q,
+                        model.joints[mj].idx_v,
+                        float(self.targets[base.joints[jid].idx_q]),
+                    )
+                )
+                # Implicit servo damping: backward Euler of -Kd v through the armature.
+                model.armature[model.joints[mj].idx_v] += self.dt * servo.kd
+        self.model = model
+        self.data = model.createData()
+
+    def _frame(self, frame_id: int) -> tuple[int, NDArray[np.float64]]:
+        """(model joint id, translation in the joint frame) of a vehicle frame."""
+        name = self.vehicle.model.frames[frame_id].name
+        if not self.model.existFrame(name):
+            raise ModelError(f"frame {name!r} lost in the reduced model")
+        f = self.model.frames[self.model.getFrameId(name)]
+        return int(f.parentJoint), np.array(f.placement.translation)
+
+    def _pack(self) -> None:
+        model = self.model
+        nj = model.njoints
+        parent = np.zeros(nj, dtype=np.int64)
+        jtype = np.zeros(nj, dtype=np.int64)
+        idxq = np.zeros(nj, dtype=np.int64)
+        idxv = np.zeros(nj, dtype=np.int64)
+        axis = np.zeros((nj, 3))
+        prot = np.tile(np.eye(3).ravel(), (nj, 1))
+        ptr = np.zeros((nj, 3))
+        for j in range(1, nj):
+            code, ax = _joint_code(model.joints[j])
+            if code == K.J_FREEFLYER and j != 1:
+                raise ModelError("only the root joint may be a free flyer")
+            parent[j] = model.parents[j]
+            jtype[j] = code
+            idxq[j] = model.joints[j].idx_q
+            idxv[j] = model.joints[j].idx_v
+            axis[j] = ax / np.linalg.norm(ax) if code != K.J_FREEFLYER else 0.0
+            placement = model.jointPlacements[j]
+            prot[j] = placement.rotation.ravel()
+            ptr[j] = placement.translation
+        if jtype[1] != K.J_FREEFLYER:
+            raise ModelError("the root joint must be a free flyer")
+        points: list[tuple[int, NDArray[np.float64]]] = []
+        contact_pts = []
+        for fp in self.vehicle.footpads:
+            contact_pts.append(len(points))
+            points.append(self._frame(fp.frame_id))
+        abs_up, abs_lo, rest, smax = [], [], [], []
+        for ab in self.vehicle.absorbers:
+            abs_up.append(len(points))
+            points.append(self._frame(ab.upper_frame_id))
+            abs_lo.append(len(points))
+            points.append(self._frame(ab.lower_frame_id))
+            rest.append(ab.rest_length)
+            smax.append(ab.max_stroke)
+        prims, hf = pack_terrain(self.terrain)
+        ph = self.physics
+        c, f, a = ph.contact, ph.friction, ph.absorber
+        params = np.zeros(K.N_PARAMS)
+        params[[K.P_CK, K.P_CD, K.P_CHC]] = (c.stiffness, c.damping, c.hc_damping)
+        params[[K.P_MUS, K.P_MUM, K.P_VM, K.P_VEPS]] = (f.mu_s, f.mu_m, f.v_m, f.v_eps)
+        params[[K.P_AK, K.P_AD, K.P_AF0, K.P_AKS, K.P_ADS]] = (
+            a.stiffness,
+            a.damping,
+            a.preload,
+            a.stop_stiffness,
+            a.stop_damping,
+        )
+        params[K.P_VMAX] = ph.max_speed
+        ns = len(self.servo_idx)
+        nc = len(contact_pts)
+        na = len(abs_up)
+        npt = len(points)
+        pk = _Packer()
+        h = pk.header
+        h[[K.H_NJ, K.H_NPT, K.H_NC, K.H_NA, K.H_NS, K.H_NPRIM]] = (nj, npt, nc, na, ns, len(prims))
+        h[K.H_LAW] = c.law_code
+        h[K.H_NQ], h[K.H_NV] = model.nq, model.nv
+        pk.ints(K.I_PARENT, parent)
+        pk.ints(K.I_JTYPE, jtype)
+        pk.ints(K.I_IDXQ, idxq)
+        pk.ints(K.I_IDXV, idxv)
+        pk.ints(K.I_PTJOINT, [p[0] for p in points])
+        pk.ints(K.I_CPT, contact_pts)
+        pk.ints(K.I_AUP, abs_up)
+        pk.ints(K.I_ALO, abs_lo)
+        pk.ints(K.I_SQ, [s[0] for s in self.servo_idx])
+        pk.ints(K.I_SV, [s[1] for s in self.servo_idx])
+        pk.reals(K.R_AXIS, axis)
+        pk.reals(K.R_ROT, prot)
+        pk.reals(K.R_TRANS, ptr)
+        pk.reals(K.R_PTLOC, np.array([p[1] for p in points]))
+        pk.reals(K.R_RADIUS, [fp.radius for fp in self.vehicle.footpads])
+        pk.reals(K.R_AREST, rest)
+        pk.reals(K.R_AMAX, smax)
+        pk.reals(K.R_STARGET, [s[2] for s in self.servo_idx])
+        pk.reals(K.R_SKP, [ph.servo.kp] * ns)
+        pk.reals(K.R_SKD, [ph.servo.kd] * ns)
+        pk.reals(K.R_STMAX, [self.torque_limit] * ns)
+        pk.reals(K.R_PRIM, prims)
+        if hf is not None:
+            h[K.H_HFNX], h[K.H_HFNY] = hf.x.size, hf.y.size
+            pk.reals(K.R_HFX, hf.x)
+            pk.reals(K.R_HFY, hf.y)
+            pk.reals(K.R_HFZ, np.ascontiguousarray(hf.z))
+        else:
+            pk.reals(K.R_HFX, [])
+            pk.reals(K.R_HFY, [])
+            pk.reals(K.R_HFZ, [])
+        pk.reals(K.R_PARAMS, params)
+        pk.reals(K.R_GINV, np.zeros(9 * nc))
+        pk.work(K.W_ROT, 9 * nj)
+        pk.work(K.W_POS, 3 * nj)
+        pk.work(K.W_OMEGA, 3 * nj)
+        pk.work(K.W_VEL, 3 * nj)
+        pk.work(K.W_F, 3 * nj)
+        pk.work(K.W_M, 3 * nj)
+        pk.work(K.W_PTPOS, 3 * npt)
+        pk.work(K.W_PTVEL, 3 * npt)
+        pk.work(K.W_PTF, 3 * npt)
+        pk.work(K.W_PTFD, 3 * npt)
+        pk.work(K.W_COUT, K.C_WIDTH * nc)
+        pk.work(K.W_AOUT, K.A_WIDTH * na)
+        pk.work(K.W_ENERGY, K.E_WIDTH)
+        pk.work(K.W_STAU, ns)
+        self._ints, self._reals, self._work = pk.build()
+        self._contact_points = np.array(contact_pts, dtype=np.int64)
+        self.n_contacts, self.n_absorbers = nc, na
+        w = self._work
+        hi = self._ints
+        self._cout = w[hi[K.W_COUT] : hi[K.W_COUT] + K.C_WIDTH * nc].reshape(nc, K.C_WIDTH)
+        self._aout = w[hi[K.W_AOUT] : hi[K.W_AOUT] + K.A_WIDTH * na].reshape(na, K.A_WIDTH)
+        self._energy = w[hi[K.W_ENERGY] : hi[K.W_ENERGY] + K.E_WIDTH]
+        self._ptpos = w[hi[K.W_PTPOS] : hi[K.W_PTPOS] + 3 * npt].reshape(npt, 3)
+        self._ptvel = w[hi[K.W_PTVEL] : hi[K.W_PTVEL] + 3 * npt].reshape(npt, 3)
+        self._ginv = self._reals[hi[K.R_GINV] : hi[K.R_GINV] + 9 * nc].reshape(nc, 3, 3)
+        self._jac = np.zeros((nc, 3, model.nv))
+
+    # ------------------------------------------------------------------------ helpers
+    def to_model_q(self, q_full: ArrayLike) -> NDArray[np.float64]:
+        """A configuration of the vehicle's full model as one of this simulation's model."""
+        q_full = np.asarray(q_full, dtype=float)
+        if q_full.shape == (self.model.nq,) and not self.locked:
+            return q_full.copy()
+        if q_full.shape != (self.vehicle.nq,):
+            raise ParameterError("q", f"must have {self.vehicle.nq} entries, got {q_full.shape}")
+        out = np.empty(self.model.nq)
+        for fi, mi, n in self._q_map:
+            out[mi : mi + n] = q_full[fi : fi + n]
+        return out
+
+    def to_model_v(self, v_full: ArrayLike) -> NDArray[np.float64]:
+        """A velocity of the vehicle's full model as one of this simulation's model."""
+        v_full = np.asarray(v_full, dtype=float)
+        if v_full.shape == (self.model.nv,) and not self.locked:
+            return v_full.copy()
+        if v_full.shape != (self.vehicle.nv,):
+            raise ParameterError("v", f"must have {self.vehicle.nv} entries, got {v_full.shape}")
+        out = np.empty(self.model.nv)
+        for fi, mi, n in self._v_map:
+            out[mi : mi + n] = v_full[fi : fi + n]
+        return out
+
+    def _coordinate_name(self, index: int) -> str:
+        nq = self.model.nq
+        names = ["x", "y", "z", "qx", "qy", "qz", "qw"]
+        vnames = ["vx", "vy", "vz", "wx", "wy", "wz"]
+        if index < nq:
+            if index < 7:
+                return f"q[{index}] (base {names[index]})"
+            for j in range(2, self.model.njoints):
+                if self.model.joints[j].idx_q == index:
+                    return f"q[{index}] ({self.model.names[j]})"
+            return f"q[{index}]"
+        k = index - nq
+        if k < 6:
+            return f"v[{k}] (base {vnames[k]})"
+        for j in range(2, self.model.njoints):
+            if self.model.joints[j].idx_v == k:
+                return f"v[{k}] ({self.model.names[j]})"
+        return f"v[{k}]"
+
+    def refresh_effective_masses(self, q: NDArray[np.float64]) -> None:
+        """Recompute each contact's inverse effective mass J M^-1 J^T at q (kinematics done)."""
+        minv = pin.computeMinverse(self.model, self.data, q)
+        minv = np.triu(minv) + np.triu(minv, 1).T
+        K.point_jacobians(self._ints, self._reals, self._work, self._contact_points, self._jac)
+        self._ginv[:] = np.einsum("cij,jk,clk->cil", self._jac, minv, self._jac)
+
+    def estimate_stable_step(self, q: ArrayLike | None = None) -> float:
+        """Estimated largest stable explicit step [s] from the stiffest element.
+
+        The contact is linearised at four times its static penetration under m g / n (a
+        typical impact), the absorber stops at their full rate; each against the smallest
+        effective mass it drives (from CRBA through the Jacobians). The limit is
+        ``STABLE_STEP_SAFETY * 2 / omega``.
+        """
+        qm = self.to_model_q(self.vehicle.nominal_configuration() if q is None else q)
+        vm = np.zeros(self.model.nv)
+        K.kinematics(qm, vm, self._ints, self._reals, self._work)
+        self.refresh_effective_masses(qm)
+        ph = self.physics
+        n = max(self.n_contacts, 1)
+        weight = self.vehicle.total_mass * max(ph.gravity, 9.81)
+        static = (weight / (n * ph.contact.stiffness)) ** (2.0 / 3.0)
+        k_contact = 1.5 * ph.contact.stiffness * math.sqrt(4.0 * static)
+        g_normal = max(float(np.max(np.linalg.eigvalsh(self._ginv))), 1e-12) if n else 1e-12
+        limits = {"contact stiffness": 2.0 / math.sqrt(k_contact * g_normal)}
+        if self.n_absorbers:
+            hi = self._ints
+            pts = np.arange(2 * self.n_absorbers, dtype=np.int64) + self.n_contacts
+            jac = np.zeros((pts.size, 3, self.model.nv))
+            K.point_jacobians(hi, self._reals, self._work, pts, jac)
+            minv = pin.computeMinverse(self.model, self.data, qm)
+            minv = np.triu(minv) + np.triu(minv, 1).T
+            g_abs = 0.0
+            for k in range(self.n_absorbers):
+                d = self._ptpos[pts[2 * k + 1]] - self._ptpos[pts[2 * k]]
+                u = d / np.linalg.norm(d)
+                jrel = u @ (jac[2 * k + 1] - jac[2 * k])
+                g_abs = max(g_abs, float(jrel @ minv @ jrel))
+            k_stop = ph.absorber.stop_stiffness + ph.absorber.stiffness
+            limits["absorber end stop"] = 2.0 / math.sqrt(k_stop * g_abs)
+        cause = min(limits, key=lambda k: limits[k])
+        self._stable_step_cause = cause
+        self._ginv[:] = 0.0
+        return STABLE_STEP_SAFETY * limits[cause]
+
+    def contact_depths(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Penetration depth of each footpad at configuration q [m] (negative: clearance)."""
+        qm = self.to_model_q(q)
+        K.kinematics(qm, np.zeros(self.model.nv), self._ints, self._reals, self._work)
+        centres = self._ptpos[self._contact_points]
+        radius = np.array([f.radius for f in self.vehicle.footpads])
+        h, n = self.terrain.height_and_normal(centres[:, 0], centres[:, 1])
+        return np.asarray(radius - (centres[:, 2] - h) * np.asarray(n)[:, 2])
+
+    # ------------------------------------------------------------------------ running
+    def run(
+        self,
+        state: State | tuple[ArrayLike, ArrayLike],
+        duration: float,
+        *,
+        log_rate: float = 1000.0,
+        stop: StopCondition | Sequence[StopCondition] | None = None,
+        settle: bool = False,
+        settle_speed: float = 1e-3,
+        settle_time: float = 0.1,
+    ) -> Trajectory:
+        """Run from a state for a duration; return the logged trajectory.
+
+        Args:
+            state: Initial :class:`State`, or a pair (q, v) of the vehicle's full model.
+            duration: Simulated time [s].
+            log_rate: Logging rate [Hz] (rounded to a whole number of steps; the final state
+                is always logged).
+            stop: Callable(s) ``f(t, q, v) -> bool`` checked at each logged sample; the run
+                stops at the first True (the trajectory says which).
+            settle: Stop once the vehicle has settled: every velocity below ``settle_speed``
+                [m/s, rad/s] for ``settle_time`` [s].
+            settle_speed: Settling threshold [m/s or rad/s].
+            settle_time: How long the vehicle must stay below it [s].
+
+        Raises:
+            InitialPenetrationError: A footpad starts inside the terrain.
+            SimulationDiverged: NaN/Inf or a runaway velocity (message: time, step, coords).
+            ContactError: A footpad tunnelled deeper than its radius.
+        """
+        if not (math.isfinite(duration) and duration > 0.0):
+            raise ParameterError("duration", f"must be > 0 [s], got {duration!r}")
+        if not (math.isfinite(log_rate) and log_rate > 0.0):
+            raise ParameterError("log_rate", f"must be > 0 [Hz], got {log_rate!r}")
+        if isinstance(state, State):
+            t0, q_in, v_in = state.t, np.asarray(state.q), np.asarray(state.v)
+        else:
+            t0, q_in, v_in = 0.0, np.asarray(state[0]), np.asarray(state[1])
+        q = self.to_model_q(q_in)
+        v = np.zeros(self.model.nv) if np.size(v_in) == 0 else self.to_model_v(v_in)
+        depth = self.contact_depths(q_in if np.size(q_in) == self.vehicle.nq else q)
+        worst = int(np.argmax(depth))
+        if depth[worst] > INITIAL_PENETRATION_TOLERANCE_M:
+            raise InitialPenetrationError(
+                f"footpad {self.vehicle.footpads[worst].name} starts {depth[worst]:.6g} m inside "
+                f"the terrain (tolerance {INITIAL_PENETRATION_TOLERANCE_M:g} m); lift the vehicle"
+            )
+        dt = self.dt
+        n_steps = int(round(duration / dt))
+        log_every = max(1, int(round(1.0 / (log_rate * dt))))
+        refresh_every = max(1, int(round(EFFECTIVE_MASS_REFRESH_S / dt)))
+        n_log = n_steps // log_every + 2
+        nc, na = self.n_contacts, self.n_absorbers
+        log_t = np.empty(n_log)
+        log_q = np.empty((n_log, self.model.nq))
+        log_v = np.empty((n_log, self.model.nv))
+        log_c = np.empty((n_log, nc, K.C_WIDTH))
+        log_a = np.empty((n_log, na, K.A_WIDTH))
+        log_e = np.empty((n_log, K.E_WIDTH))
+        log_p = np.empty((n_log, nc, 3))
+        stops: list[StopCondition] = (
+            [] if stop is None else ([stop] if callable(stop) else list(stop))
+        )
+        ints, reals, work = self._ints, self._reals, self._work
+        model, data = self.model, self.data
+        tau = np.zeros(model.nv)
+        a = np.zeros(model.nv)
+        self._energy[:] = 0.0
+        self._ginv[:] = 0.0
+        step = K.step_kernel
+        aba = pin.aba
+        cout = self._cout
+        radius = np.array([f.radius for f in self.vehicle.footpads])
+        status = step(q, v, a, tau, ints, reals, work, dt, False)
+        n_logged = 0
+        reason = "duration"
+        calm_since: float | None = None
+        wall = time.perf_counter()
+        k = 0
+        in_contact = False
+        while True:
+            if k % log_every == 0 or k == n_steps:
+                t = t0 + k * dt
+                log_t[n_logged] = t
+                log_q[n_logged] = q
+                log_v[n_logged] = v
+                log_c[n_logged] = cout
+                log_a[n_logged] = self._aout
+                log_e[n_logged] = self._energy
+                log_p[n_logged] = self._ptpos[self._contact_points]
+                n_logged += 1
+                if np.any(cout[:, K.C_DEPTH] > radius):
+                    bad = int(np.argmax(cout[:, K.C_DEPTH] - radius))
+                    raise ContactError(
+                        f"footpad {self.vehicle.footpads[bad].name} tunnelled "
+                        f"{cout[bad, K.C_DEPTH]:.4g} m into the terrain (radius "
+                        f"{radius[bad]:g} m) at t = {t:.6g} s, step {k}: the contact is too "
+                        "soft for this impact or dt too large"
+                    )
+                if k == n_steps:
+                    break
+                if any(f(t, q, v) for f in stops):
+                    reason = "stop condition"
+                    break
+                if settle:
+                    if float(np.max(np.abs(v))) < settle_speed:
+                        calm_since = t if calm_since is None else calm_since
+                        if t - calm_since >= settle_time:
+                            reason = "settled"
+                            break
+                    else:
+                        calm_since = None
+            if k % refresh_every == 0:
+                active = bool(np.any(cout[:, K.C_DEPTH] > -CONTACT_PROXIMITY_M))
+                if active:
+                    self.refresh_effective_masses(q)
+                in_contact = active
+            a = aba(model, data, q, v, tau)
+            status = step(q, v, a, tau, ints, reals, work, dt, True)
+            k += 1
+            if status != K.STATUS_OK:
+                index = int(self._energy[K.E_BADINDEX])
+                what = (
+                    "a non-finite value (NaN/Inf)"
+                    if status == K.STATUS_NONFINITE
+                    else (f"a runaway velocity (> {self.physics.max_speed:g})")
+                )
+                raise SimulationDiverged(
+                    f"simulation diverged at t = {t0 + k * dt:.6g} s (step {k}, dt = {dt:g} s): "
+                    f"{what} in {self._coordinate_name(index)}"
+                )
+        del in_contact
+        wall = time.perf_counter() - wall
+        s = slice(0, n_logged)
+        return Trajectory.from_simulation(
+            self,
+            time=log_t[s].copy(),
+            q=log_q[s].copy(),
+            v=log_v[s].copy(),
+            contact=log_c[s].copy(),
+            absorber=log_a[s].copy(),
+            energy=log_e[s].copy(),
+            footpad_positions=log_p[s].copy(),
+            steps=k,
+            wall_time=wall,
+            stop_reason=reason,
+        )
+
+    def info(self) -> dict[str, Any]:
+        """Setup summary (model size, dt, stable step and its cause)."""
+        return {
+            "nq": int(self.model.nq),
+            "nv": int(self.model.nv),
+            "dt_s": self.dt,
+            "stable_step_s": self.stable_step,
+            "stable_step_cause": self._stable_step_cause,
+            "servo_mode": "locked" if self.locked else self.physics.servo.mode,
+            "contacts": self.n_contacts,
+            "absorbers": self.n_absorbers,
+        }
