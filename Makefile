@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.uavland-installed
-EXTRAS ?= dev,docs,viz,fast
+EXTRAS ?= dev,docs,viz,robots
 
 .PHONY: install demo test lint format docs bench clean urdf
 

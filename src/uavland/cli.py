@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from uavland._version import __version__
-from uavland.errors import AdaptationError, ParameterError, UavlandError
+from uavland.errors import AdaptationError, ModelError, ParameterError, UavlandError
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -165,7 +165,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     try:
         return func(args)
-    except (ParameterError, AdaptationError) as exc:
+    except (ParameterError, AdaptationError, ModelError) as exc:
         # Out-of-range input, including a terrain beyond the gear's adaptation limits.
         print(f"uavland: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

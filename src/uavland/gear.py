@@ -155,7 +155,9 @@ def adapt(
     depth_changes = nominal_centre_body - (centre_z - base_height)
 
     step_dh = _declared_height_difference(terrain)
-    if step_dh is not None and step_dh > params.max_height_difference + 1e-12:
+    # The step limit binds only if the footpads straddle the step (some leg must move).
+    needed = float(np.max(np.abs(depth_changes)))
+    if step_dh is not None and min(step_dh, needed) > params.max_height_difference + 1e-12:
         leg = int(np.argmax(np.abs(depth_changes))) + 1
         raise AdaptationError(
             f"leg {leg}: the step needs a height difference Delta H = {step_dh:.4f} m; the gear "
@@ -179,7 +181,7 @@ def adapt(
         try:
             joints[chain.number - 1] = chain.geometry.inverse(targets[chain.number - 1])
         except KinematicsError as exc:
-            raise AdaptationError(f"leg {chain.number}: {exc}", leg=chain.number) from exc
+            raise AdaptationError(str(exc), leg=chain.number) from exc
     for arr in (depth_changes, targets, joints):
         arr.setflags(write=False)
     return Adaptation(

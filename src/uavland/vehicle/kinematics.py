@@ -153,13 +153,14 @@ class LegGeometry:
         dist = math.hypot(u, w)
         length_v, offset_v = self._virtual_link(ankle)
         cos_gamma = (dist * dist - self.femur**2 - length_v**2) / (2.0 * self.femur * length_v)
-        if not (-1.0 <= cos_gamma <= 1.0):
+        # A fully stretched or folded leg rounds to 1 + 1 ulp: tolerate round-off, then clip.
+        if abs(cos_gamma) > 1.0 + 1e-12:
             reach = (abs(self.femur - length_v), self.femur + length_v)
             raise KinematicsError(
                 f"leg {self.leg}: target {np.round(target, 6).tolist()} m is out of reach: "
                 f"{dist:.4f} m from hip joint 2, reachable range [{reach[0]:.4f}, {reach[1]:.4f}] m"
             )
-        gamma = math.acos(cos_gamma)
+        gamma = math.acos(min(1.0, max(-1.0, cos_gamma)))
         below = math.atan2(-w, u)
         alpha = math.atan2(length_v * math.sin(gamma), self.femur + length_v * math.cos(gamma))
         hip2 = below - alpha

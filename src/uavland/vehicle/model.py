@@ -23,7 +23,6 @@ from uavland.vehicle.kinematics import LEG_JOINTS, LegGeometry
 from uavland.vehicle.params import N_LEGS, VehicleParams
 from uavland.vehicle.urdf import (
     Gear,
-    absorber_points,
     absorber_rest_length,
     nominal_leg_angles,
     write_urdf,
@@ -133,7 +132,7 @@ class Vehicle:
         nominal_q: ArrayLike | None = None,
     ) -> None:
         """Compose a vehicle from a Pinocchio model and its named parts (prefer the factories)."""
-        if model.joints[1].shortname() != "JointModelFreeFlyer":
+        if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
             raise ModelError("the model's root joint must be a free flyer (JointModelFreeFlyer)")
         if not footpads:
             raise ModelError("a vehicle needs at least one footpad (contact frame)")
@@ -240,10 +239,17 @@ class Vehicle:
         frames = list(contact_frames)
         if not frames:
             raise ParameterError("contact_frames", "must name at least one frame")
-        if isinstance(contact_radius, (int, float)):
-            radii = [float(contact_radius)] * len(frames)
-        else:
-            radii = [float(r) for r in contact_radius]
+        try:
+            if isinstance(contact_radius, (str, bytes)):
+                raise TypeError("a string is not a radius")
+            if np.ndim(contact_radius) == 0:
+                radii = [float(contact_radius)] * len(frames)  # type: ignore[arg-type]
+            else:
+                radii = [float(r) for r in contact_radius]  # type: ignore[union-attr]
+        except (TypeError, ValueError) as exc:
+            raise ParameterError(
+                "contact_radius", f"must be a number or one per frame [m], got {contact_radius!r}"
+            ) from exc
         if len(radii) != len(frames):
             raise ParameterError(
                 "contact_radius", f"needs {len(frames)} values (one per frame), got {len(radii)}"
@@ -383,9 +389,9 @@ class Vehicle:
             "joint_names": list(self.joint_names),
             "footpads": [f.name for f in self.footpads],
             "footpad_radius_m": [f.radius for f in self.footpads],
-            "footpad_positions_body_m": to_paper_axes(soles).round(12).tolist(),
-            "footpad_positions_uavland_body_m": soles.round(12).tolist(),
-            "center_of_mass_body_m": self.center_of_mass(self._level_q()).round(12).tolist(),
+            "footpad_positions_body_m": (to_paper_axes(soles).round(9) + 0.0).tolist(),
+            "footpad_positions_uavland_body_m": (soles.round(9) + 0.0).tolist(),
+            "center_of_mass_body_m": (self.center_of_mass(self._level_q()).round(9) + 0.0).tolist(),
             "mass_table": [
                 {"component": c, "number": n, "mass_each_kg": m, "mass_total_kg": n * m}
                 for c, n, m in self.mass_table()
@@ -418,4 +424,4 @@ def _frame_id(model: pin.Model, name: str) -> int:
     return int(model.getFrameId(name))
 
 
-__all__ = ["AbsorberMount", "Footpad", "Leg", "Vehicle", "absorber_points"]
+__all__ = ["AbsorberMount", "Footpad", "Leg", "Vehicle"]

@@ -17,6 +17,7 @@ lever of about 6 cm (close to the human ankle's ratio that the paper imitates).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
@@ -34,18 +35,23 @@ N_LEGS = 4
 LEG_CORNERS: tuple[tuple[int, int], ...] = ((-1, -1), (1, -1), (1, 1), (-1, 1))
 
 
+def _is_number(value: object) -> bool:
+    """A real number, not a bool (True is not a 1 kg fuselage)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 def _positive(name: str, value: float) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+    if not (_is_number(value) and math.isfinite(value) and value > 0.0):
         raise ParameterError(name, f"must be a finite number > 0, got {value!r}")
 
 
 def _non_negative(name: str, value: float) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+    if not (_is_number(value) and math.isfinite(value) and value >= 0.0):
         raise ParameterError(name, f"must be a finite number >= 0, got {value!r}")
 
 
 def _finite(name: str, value: float) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value)):
+    if not (_is_number(value) and math.isfinite(value)):
         raise ParameterError(name, f"must be a finite number, got {value!r}")
 
 
@@ -165,6 +171,8 @@ class VehicleParams:
             "ankle_limits_deg",
         ):
             value = getattr(self, name)
+            if isinstance(value, (str, bytes)):
+                raise ParameterError(name, f"must be a sequence of numbers, got {value!r}")
             try:
                 as_tuple = tuple(float(v) for v in value)
             except (TypeError, ValueError) as exc:
@@ -199,17 +207,23 @@ class VehicleParams:
         _non_negative("max_height_difference", self.max_height_difference)
         _finite("hip_attach_z", self.hip_attach_z)
         _finite("ankle_rest_deg", self.ankle_rest_deg)
+        _finite("max_slope_deg", self.max_slope_deg)
         if not (0.0 <= self.max_slope_deg < 60.0):
             raise ParameterError(
                 "max_slope_deg", f"must be in [0, 60) [deg], got {self.max_slope_deg!r}"
             )
-        if len(self.fuselage_size) != 3 or min(self.fuselage_size) <= 0.0:
+        if len(self.fuselage_size) != 3 or not all(
+            math.isfinite(v) and v > 0.0 for v in self.fuselage_size
+        ):
             raise ParameterError(
                 "fuselage_size", f"must be three lengths > 0 [m], got {self.fuselage_size!r}"
             )
         for name in ("absorber_tibia_attach", "absorber_metatarsus_attach"):
-            along, offset = (*getattr(self, name), math.nan)[:2]
-            if len(getattr(self, name)) != 2 or not (along > 0.0 and math.isfinite(offset)):
+            pair = getattr(self, name)
+            along, offset = (*pair, math.nan, math.nan)[:2]
+            if len(pair) != 2 or not (
+                math.isfinite(along) and along > 0.0 and math.isfinite(offset)
+            ):
                 raise ParameterError(
                     name, f"must be (distance > 0, offset) [m], got {getattr(self, name)!r}"
                 )
@@ -326,6 +340,6 @@ class VehicleParams:
 
 def check_leg(leg: int) -> int:
     """Validate a leg number (1 to 4) and return it."""
-    if isinstance(leg, bool) or not isinstance(leg, int) or not (1 <= leg <= N_LEGS):
+    if isinstance(leg, bool) or not isinstance(leg, numbers.Integral) or not (1 <= leg <= N_LEGS):
         raise ParameterError("leg", f"must be an integer 1 to {N_LEGS}, got {leg!r}")
-    return leg
+    return int(leg)
