@@ -5,6 +5,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.uavland-installed
+LINTED := $(wildcard src tests benchmarks docs examples)
 EXTRAS ?= dev,docs,viz,robots
 
 .PHONY: install demo test lint format docs bench clean urdf
@@ -23,15 +24,17 @@ demo: install
 	$(VENV)/bin/uavland info
 	$(VENV)/bin/uavland adapt --terrain step:0.05
 	$(VENV)/bin/uavland adapt --terrain slope:10
+	$(PY) examples/drop_step.py --terrain step:0.05
+	$(PY) examples/drop_step.py --terrain slope:10
 
 lint: install
-	$(VENV)/bin/ruff check src tests benchmarks docs examples
-	$(VENV)/bin/ruff format --check src tests benchmarks docs examples
+	$(VENV)/bin/ruff check $(LINTED)
+	$(VENV)/bin/ruff format --check $(LINTED)
 	$(VENV)/bin/mypy
 
 format: install
-	$(VENV)/bin/ruff format src tests benchmarks docs examples
-	$(VENV)/bin/ruff check --fix src tests benchmarks docs examples
+	$(VENV)/bin/ruff format $(LINTED)
+	$(VENV)/bin/ruff check --fix $(LINTED)
 
 docs: install
 	$(VENV)/bin/sphinx-build -W --keep-going -q -b html docs docs/_build/html

@@ -294,6 +294,7 @@ def kinematics(
         om[k] = 0.0
         vel[k] = 0.0
     tmp = np.empty(9)
+    rr = np.empty(9)
     for j in range(1, nj):
         t = jtype[j]
         p = parent[j]
@@ -347,7 +348,6 @@ def kinematics(
             cq = math.cos(qq)
             s_ = math.sin(qq)
             C = 1.0 - cq
-            rr = np.empty(9)
             rr[0] = cq + ax * ax * C
             rr[1] = ax * ay * C - az * s_
             rr[2] = ax * az * C + ay * s_
@@ -464,6 +464,30 @@ def point_jacobians(
                     out[n, 1, iv] = wa[1]
                     out[n, 2, iv] = wa[2]
             j = parent[j]
+
+
+@nb.njit(cache=True)
+def contact_inverse_mass(
+    jac: NDArray[np.float64], minv_upper: NDArray[np.float64], out: NDArray[np.float64]
+) -> None:
+    """out[c] = J_c M^-1 J_c^T for each contact, reading only M^-1's upper triangle."""
+    nc = jac.shape[0]
+    nv = jac.shape[2]
+    tmp = np.empty((3, nv))
+    for c in range(nc):
+        for r in range(3):
+            for k in range(nv):
+                s = 0.0
+                for m in range(nv):
+                    w = minv_upper[k, m] if k <= m else minv_upper[m, k]
+                    s += jac[c, r, m] * w
+                tmp[r, k] = s
+        for r in range(3):
+            for r2 in range(3):
+                s = 0.0
+                for k in range(nv):
+                    s += tmp[r, k] * jac[c, r2, k]
+                out[c, r, r2] = s
 
 
 @nb.njit(cache=True)

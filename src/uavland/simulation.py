@@ -11,7 +11,7 @@ The stiff linear dampers are integrated implicitly so that large steps stay clea
 * the servos' derivative gain Kd enters the joint armature as dt Kd, so ABA solves
   (M + dt Kd) a = tau - C - Kd v: exactly backward Euler of the damping torque;
 * friction is integrated as a backward-Euler secant damper on each footpad with its tangential
-  inverse effective mass g_t = t^T (J M^-1 J^T) t, refreshed every millisecond of contact from
+  inverse effective mass g_t = t^T (J M^-1 J^T) t, refreshed every 2 ms near contact from
   ``pin.computeMinverse``: F = -c v / (1 + dt c g_t) with c = mu(|v|) F_n / |v|, which never
   exceeds mu_s F_n, tends to the explicit law when dt c g_t << 1, and stops a sticking footpad
   in one step instead of making it chatter.
@@ -52,9 +52,9 @@ from uavland.vehicle.model import Vehicle
 
 #: A footpad may start this far inside the terrain [m] (round-off of a placement on the surface).
 INITIAL_PENETRATION_TOLERANCE_M = 1e-7
-#: Refresh period of the contact effective masses while in contact [s]: the configuration
-#: barely changes in 1 ms, and the refresh costs about one ABA call.
-EFFECTIVE_MASS_REFRESH_S = 1e-3
+#: Refresh period of the contact effective masses near contact [s]: the configuration barely
+#: changes in 2 ms, and a refresh costs about one ABA call.
+EFFECTIVE_MASS_REFRESH_S = 2e-3
 #: Effective masses are refreshed while a footpad is within this of the terrain [m]: farther
 #: than a footpad travels in one refresh period at 20 m/s.
 CONTACT_PROXIMITY_M = 0.05
@@ -448,10 +448,9 @@ class Simulation:
 
     def refresh_effective_masses(self, q: NDArray[np.float64]) -> None:
         """Recompute each contact's inverse effective mass J M^-1 J^T at q (kinematics done)."""
-        minv = pin.computeMinverse(self.model, self.data, q)
-        minv = np.triu(minv) + np.triu(minv, 1).T
+        minv = pin.computeMinverse(self.model, self.data, q)  # upper triangle filled
         K.point_jacobians(self._ints, self._reals, self._work, self._contact_points, self._jac)
-        self._ginv[:] = np.einsum("cij,jk,clk->cil", self._jac, minv, self._jac)
+        K.contact_inverse_mass(self._jac, minv, self._ginv)
 
     def estimate_stable_step(self, q: ArrayLike | None = None) -> float:
         """Estimated largest stable explicit step [s] from the stiffest element.
