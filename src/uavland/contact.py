@@ -18,8 +18,8 @@ falls from the static mu_s at v = 0 to its minimum mu_m at v = v_m (mu(v_m) = mu
 mu'(v_m) = 0 by the choice of k1 and k2). Above v_m the cubic would grow without bound
 (mu = 3.1 at 10 m/s for mu_s = 0.8, mu_m = 0.6, v_m = 0.1), which is unphysical at the sliding
 speeds of a fast landing, so uavland holds mu = mu_m beyond v_m. sgn is regularised linearly
-over |v| < v_eps, where friction is a stiff viscous law; the simulation integrates it
-implicitly (see :mod:`uavland.simulation`). |F_t| <= mu_s F_n always.
+over ``|v| < v_eps``, where friction is a stiff viscous law; the simulation integrates it
+implicitly (see :mod:`uavland.simulation`). ``|F_t| <= mu_s F_n`` always.
 """
 
 from __future__ import annotations
@@ -147,7 +147,7 @@ def normal_force_scalar(
 
 @nb.njit(cache=True, fastmath=False)
 def stribeck_scalar(speed: float, mu_s: float, mu_m: float, v_m: float, v_eps: float) -> float:
-    """Friction coefficient mu(|v|) >= 0 at a slip speed [m/s]."""
+    """Friction coefficient ``mu(|v|) >= 0`` at a slip speed [m/s]."""
     v = abs(speed)
     if v >= v_m:
         return mu_m
@@ -179,7 +179,7 @@ def normal_force(
 
 
 def stribeck_coefficient(speed: ArrayLike, params: FrictionParams) -> NDArray[np.float64]:
-    """Friction coefficient mu(|v|) for slip speeds [m/s] (regularised, held beyond v_m)."""
+    """Friction coefficient ``mu(|v|)`` for slip speeds [m/s] (regularised, held beyond v_m)."""
     v = np.asarray(speed, float)
     out = np.empty(v.shape)
     flat_v, flat_o = v.ravel(), out.reshape(-1)

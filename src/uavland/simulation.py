@@ -12,7 +12,7 @@ The stiff linear dampers are integrated implicitly so that large steps stay clea
   (M + dt Kd) a = tau - C - Kd v: exactly backward Euler of the damping torque;
 * friction is integrated as a backward-Euler secant damper on each footpad with its tangential
   inverse effective mass g_t = t^T (J M^-1 J^T) t, refreshed every 2 ms near contact from
-  ``pin.computeMinverse``: F = -c v / (1 + dt c g_t) with c = mu(|v|) F_n / |v|, which never
+  ``pin.computeMinverse``: ``F = -c v / (1 + dt c g_t)`` with ``c = mu(|v|) F_n / |v|``, which never
   exceeds mu_s F_n, tends to the explicit law when dt c g_t << 1, and stops a sticking footpad
   in one step instead of making it chatter.
 
