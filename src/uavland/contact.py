@@ -189,17 +189,24 @@ def stribeck_coefficient(speed: ArrayLike, params: FrictionParams) -> NDArray[np
 
 
 def friction_force(
-    slip_velocity: ArrayLike, normal: ArrayLike, params: FrictionParams
+    slip_velocity: ArrayLike,
+    normal: ArrayLike,
+    params: FrictionParams,
+    surface_normal: ArrayLike = (0.0, 0.0, 1.0),
 ) -> NDArray[np.float64]:
     """Friction force [N], opposite the tangential slip velocity, shape (..., 3).
 
     Args:
         slip_velocity: Velocity of the contact point relative to the ground, (..., 3) [m/s];
-            its normal component is ignored.
+            its component along ``surface_normal`` is removed first.
         normal: Normal force magnitudes F_n, broadcast to (...) [N].
         params: Friction parameters.
+        surface_normal: Unit normal of the ground, (3,) or (..., 3); default flat ground (+z).
     """
     v = np.asarray(slip_velocity, float)
+    n = np.asarray(surface_normal, float)
+    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+    v = v - np.sum(v * n, axis=-1, keepdims=True) * n
     fn = np.asarray(normal, float)
     speed = np.linalg.norm(v, axis=-1)
     mu = stribeck_coefficient(speed, params)

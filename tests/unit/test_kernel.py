@@ -1,0 +1,272 @@
+"""Unit tests of uavland.kernel: the compiled step kernel against the Pinocchio it replaces.
+
+The kernel reads its model from the flat arrays a :class:`~uavland.simulation.Simulation`
+packs (``sim._ints``, ``sim._reals``, ``sim._work``; offsets in the header slots ``K.W_*``,
+``K.I_*``, ``K.R_*``). Its points of interest are the contact frames first, then the upper and
+lower attachment frame of each absorber.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from uavland import kernel as K
+from uavland.gear import adapt
+from uavland.physics import Physics
+from uavland.simulation import Simulation
+from uavland.terrain import Flat
+from uavland.vehicle.model import Vehicle
+
+RNG_SEED = 20240612
+N_STATES = 25
+
+# Placements, point velocities and Jacobians: the kernel and Pinocchio compose the same
+# dozen-odd rotations and translations of O(1) numbers in a different order, so they agree to a
+# few ulp of the O(1 m) coordinates (1.3e-15 seen); 1e-12 is the bound asked for.
+KINEMATICS_TOL = 1e-12
+# J^T f against Pinocchio's Jacobians, relative to max |tau| (forces of O(100 N) on lever arms
+# of O(1 m) summed over 12 points): a few ulp of the largest term (5e-16 seen); 1e-10 asked.
+GENERALIZED_FORCE_REL_TOL = 1e-10
+# integrate_freeflyer against pin.integrate: the same SE(3) exponential; the kernel switches
+# to Taylor series below |w dt| = 1e-6 where their truncation error is < 1e-18 (2.2e-16 seen).
+INTEGRATE_TOL = 1e-12
+
+
+def rng(offset: int = 0) -> np.random.Generator:
+    return np.random.default_rng(RNG_SEED + offset)
+
+
+def _model_case(name: str, assets: Path, request: pytest.FixtureRequest) -> Vehicle:
+    if name == "paper":
+        return request.getfixturevalue("paper_vehicle")
+    if name == "ball":
+        return Vehicle.from_urdf(assets / "ball.urdf", ["ball_contact"], 0.05)
+    return Vehicle.from_urdf(
+        assets / "quad_box.urdf", ["foot_fl", "foot_fr", "foot_hl", "foot_hr"], 0.01
+    )
+
+
+@pytest.fixture(scope="module", params=["paper", "ball", "quad_box"])
+def case(request: pytest.FixtureRequest, assets: Path) -> tuple[Vehicle, Simulation]:
+    vehicle = _model_case(request.param, assets, request)
+    return vehicle, Simulation(vehicle, Flat(), Physics())
+
+
+def _point_frames(vehicle: Vehicle, sim: Simulation) -> list[int]:
+    """Frame ids (in sim.model) of the kernel's points, in the kernel's order."""
+    ids = [f.frame_id for f in vehicle.footpads]
+    for a in vehicle.absorbers:
+        ids += [a.upper_frame_id, a.lower_frame_id]
+    return [int(sim.model.getFrameId(vehicle.model.frames[i].name)) for i in ids]
+
+
+def _random_state(model: pin.Model, r: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Random base position and unit quaternion, joints within their limits, random v."""
+    q = pin.neutral(model)
+    q[:3] = r.uniform(-2.0, 2.0, 3)
+    quat = r.normal(size=4)
+    q[3:7] = quat / np.linalg.norm(quat)
+    if model.nq > 7:
+        q[7:] = r.uniform(model.lowerPositionLimit[7:], model.upperPositionLimit[7:])
+    v = r.normal(size=model.nv) * 2.0
+    return q, v
+
+
+def _work_block(sim: Simulation, slot: int, size: int) -> np.ndarray:
+    start = sim._ints[slot]
+    return sim._work[start : start + size]
+
+
+def test_placements_and_point_velocities_match_pinocchio(
+    case: tuple[Vehicle, Simulation],
+) -> None:
+    vehicle, sim = case
+    model = sim.model
+    data = model.createData()
+    nj = model.njoints
+    frames = _point_frames(vehicle, sim)
+    r = rng(1)
+    for _ in range(N_STATES):
+        q, v = _random_state(model, r)
+        K.kinematics(q, v, sim._ints, sim._reals, sim._work)
+        pin.forwardKinematics(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        rot = _work_block(sim, K.W_ROT, 9 * nj).reshape(nj, 3, 3)
+        pos = _work_block(sim, K.W_POS, 3 * nj).reshape(nj, 3)
+        for j in range(nj):
+            np.testing.assert_allclose(rot[j], data.oMi[j].rotation, rtol=0, atol=KINEMATICS_TOL)
+            np.testing.assert_allclose(pos[j], data.oMi[j].translation, rtol=0, atol=KINEMATICS_TOL)
+        npt = len(frames)
+        ptpos = _work_block(sim, K.W_PTPOS, 3 * npt).reshape(npt, 3)
+        ptvel = _work_block(sim, K.W_PTVEL, 3 * npt).reshape(npt, 3)
+        for i, fid in enumerate(frames):
+            np.testing.assert_allclose(
+                ptpos[i], data.oMf[fid].translation, rtol=0, atol=KINEMATICS_TOL
+            )
+            expected = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
+            np.testing.assert_allclose(ptvel[i], expected, rtol=0, atol=KINEMATICS_TOL)
+
+
+def test_footpad_frames_match_frames_forward_kinematics(
+    case: tuple[Vehicle, Simulation],
+) -> None:
+    # The same check through the public path: Vehicle.footpad_positions uses
+    # pin.framesForwardKinematics on the vehicle's own model.
+    vehicle, sim = case
+    r = rng(2)
+    for _ in range(5):
+        q, v = _random_state(sim.model, r)
+        K.kinematics(q, v, sim._ints, sim._reals, sim._work)
+        centres = sim._ptpos[sim._contact_points]
+        np.testing.assert_allclose(
+            centres, vehicle.footpad_positions(q), rtol=0, atol=KINEMATICS_TOL
+        )
+
+
+def test_point_jacobians_match_pinocchio(case: tuple[Vehicle, Simulation]) -> None:
+    # Pinocchio's free-flyer velocity is in the base frame; the LOCAL_WORLD_ALIGNED frame
+    # Jacobian maps that v to the world velocity of the frame origin, as the kernel's does.
+    vehicle, sim = case
+    model = sim.model
+    data = model.createData()
+    frames = _point_frames(vehicle, sim)
+    points = np.arange(len(frames), dtype=np.int64)
+    jac = np.zeros((len(frames), 3, model.nv))
+    r = rng(3)
+    for _ in range(N_STATES):
+        q, v = _random_state(model, r)
+        K.kinematics(q, v, sim._ints, sim._reals, sim._work)
+        K.point_jacobians(sim._ints, sim._reals, sim._work, points, jac)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        for i, fid in enumerate(frames):
+            expected = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+            np.testing.assert_allclose(jac[i], expected, rtol=0, atol=KINEMATICS_TOL)
+            # and J v is the point velocity
+            np.testing.assert_allclose(jac[i] @ v, sim._ptvel[i], rtol=0, atol=10 * KINEMATICS_TOL)
+
+
+def test_generalized_forces_are_the_jacobian_transpose(case: tuple[Vehicle, Simulation]) -> None:
+    vehicle, sim = case
+    model = sim.model
+    data = model.createData()
+    frames = _point_frames(vehicle, sim)
+    npt = len(frames)
+    r = rng(4)
+    for trial in range(N_STATES):
+        q, v = _random_state(model, r)
+        K.kinematics(q, v, sim._ints, sim._reals, sim._work)
+        forces = r.normal(size=(npt, 3)) * 100.0  # [N]
+        if trial % 3 == 0 and npt > 1:
+            forces[0] = 0.0  # the kernel skips unloaded points
+        _work_block(sim, K.W_PTF, 3 * npt)[:] = forces.ravel()
+        tau = np.zeros(model.nv)
+        K._generalized_forces(sim._ints, sim._reals, sim._work, tau)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        expected = sum(
+            pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3].T @ forces[i]
+            for i, fid in enumerate(frames)
+        )
+        scale = float(np.max(np.abs(expected)))
+        np.testing.assert_allclose(tau, expected, rtol=0, atol=GENERALIZED_FORCE_REL_TOL * scale)
+
+
+def test_step_kernel_assembles_contact_absorber_and_servo_forces(paper_vehicle: Vehicle) -> None:
+    # One kernel call without advancing: tau must be J^T (the point forces it stored) plus the
+    # servo torques, at states pressed into the ground so that the contact law, the implicit
+    # friction, the absorbers and the servos all act.
+    vehicle = paper_vehicle
+    terrain = Flat()
+    sim = Simulation(vehicle, terrain, Physics())
+    model = sim.model
+    data = model.createData()
+    frames = _point_frames(vehicle, sim)
+    npt = len(frames)
+    nc = vehicle.n_footpads
+    touchdown = adapt(vehicle, terrain)
+    r = rng(5)
+    in_contact = 0
+    for _ in range(N_STATES):
+        q = touchdown.configuration(vehicle, touchdown.base_height - r.uniform(0.0, 4e-3))
+        q[7:] += r.normal(size=model.nq - 7) * 0.01
+        v = r.normal(size=model.nv) * 0.5
+        K.kinematics(q, v, sim._ints, sim._reals, sim._work)
+        sim.refresh_effective_masses(q)  # the implicit damping and friction use these
+        tau = np.zeros(model.nv)
+        a = np.zeros(model.nv)
+        status = K.step_kernel(q, v, a, tau, sim._ints, sim._reals, sim._work, sim.dt, False)
+        assert status == K.STATUS_OK
+        in_contact += int(np.sum(sim._cout[:, K.C_ACTIVE] > 0.5))
+        pf = _work_block(sim, K.W_PTF, 3 * npt).reshape(npt, 3)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        expected = sum(
+            pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3].T @ pf[i]
+            for i, fid in enumerate(frames)
+        )
+        ns = int(sim._ints[K.H_NS])
+        sv = sim._ints[sim._ints[K.I_SV] : sim._ints[K.I_SV] + ns]
+        np.add.at(expected, sv, _work_block(sim, K.W_STAU, ns))
+        scale = float(np.max(np.abs(expected)))
+        np.testing.assert_allclose(tau, expected, rtol=0, atol=GENERALIZED_FORCE_REL_TOL * scale)
+        # the footpad points carry exactly the logged normal + friction forces
+        c = sim._cout
+        contact_force = c[:, K.C_FN, None] * c[:, K.C_NX : K.C_NZ + 1] + c[:, K.C_FTX : K.C_FTZ + 1]
+        np.testing.assert_array_equal(pf[:nc], contact_force)
+        # and the absorber points equal and opposite forces along each absorber
+        for k in range(len(vehicle.absorbers)):
+            up, lo = nc + 2 * k, nc + 2 * k + 1
+            np.testing.assert_allclose(pf[up], -pf[lo], rtol=0, atol=1e-12 * scale)
+            axis = sim._ptpos[lo] - sim._ptpos[up]
+            assert np.linalg.norm(np.cross(pf[lo], axis)) <= 1e-12 * scale
+    assert in_contact >= 2 * N_STATES  # most footpads of most samples are loaded
+
+
+# ----------------------------------------------------------------------------- integrate
+ROTATION_STEPS = [
+    pytest.param(1e-12, id="w_dt=1e-12"),
+    pytest.param(5e-8, id="w_dt=5e-8"),  # tiny: |w dt| < 1e-7, the Taylor branch
+    pytest.param(9.9e-7, id="w_dt=9.9e-7"),  # just below the branch switch
+    pytest.param(1.01e-6, id="w_dt=1.01e-6"),  # just above it
+    pytest.param(1e-3, id="w_dt=1e-3"),
+    pytest.param(0.5, id="w_dt=0.5"),
+    pytest.param(3.0, id="w_dt=3"),  # large: near a half turn
+]
+
+
+@pytest.mark.parametrize("w_dt", ROTATION_STEPS)
+def test_integrate_freeflyer_matches_pin_integrate(w_dt: float, ball: Vehicle) -> None:
+    model = ball.model  # a bare free flyer: nq = 7, nv = 6
+    r = rng(6)
+    for _ in range(50):
+        q = pin.neutral(model)
+        q[:3] = r.uniform(-3.0, 3.0, 3)
+        quat = r.normal(size=4)
+        q[3:7] = quat / np.linalg.norm(quat)
+        dt = 10.0 ** r.uniform(-5.0, -2.0)
+        v = np.empty(6)
+        v[:3] = r.normal(size=3) * 3.0
+        axis = r.normal(size=3)
+        v[3:] = axis / np.linalg.norm(axis) * w_dt / dt
+        expected = pin.integrate(model, q, v * dt)
+        got = q.copy()
+        K.integrate_freeflyer(got, v, dt)
+        np.testing.assert_allclose(got[:3], expected[:3], rtol=0, atol=INTEGRATE_TOL)
+        # a quaternion and its negative are the same rotation
+        sign = 1.0 if float(got[3:] @ expected[3:]) >= 0.0 else -1.0
+        np.testing.assert_allclose(sign * got[3:], expected[3:], rtol=0, atol=INTEGRATE_TOL)
+        assert abs(float(np.linalg.norm(got[3:])) - 1.0) < INTEGRATE_TOL
+
+
+def test_integrate_freeflyer_zero_velocity_is_identity(ball: Vehicle) -> None:
+    q = pin.neutral(ball.model)
+    q[:3] = (0.1, -0.2, 0.3)
+    q[3:7] = np.array([0.1, 0.2, 0.3, 0.9]) / np.linalg.norm([0.1, 0.2, 0.3, 0.9])
+    got = q.copy()
+    K.integrate_freeflyer(got, np.zeros(6), 1e-3)
+    np.testing.assert_allclose(got, q, rtol=0, atol=1e-16)
