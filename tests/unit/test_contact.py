@@ -37,6 +37,10 @@ SLOPE_REL_TOL = 1e-5
 # Stribeck coefficient against its closed form: a cubic of numbers below 1 evaluated in a
 # different order, a few ulp of mu_s (< 1e-15); 1e-13 leaves a wide margin.
 MU_ABS_TOL = 1e-13
+# Friction force against mu F_n times the unit slip, and its direction checks (parallel,
+# tangential, within the cone): products and one division of correctly rounded numbers, a
+# few ulp (< 1e-15 relative); 1e-12 relative is far below a wrong direction or factor.
+FRICTION_REL_TOL = 1e-12
 # Hertz reference: the textbook coefficient 3.2181 is 2 (5/4)^(2/5) B(2/5, 1/2) / (5/2)
 # = 3.2180655 rounded to five significant figures, a relative rounding of 1.1e-5.
 HERTZ_COEFFICIENT_TOL = 2e-5
@@ -209,12 +213,12 @@ def test_friction_opposes_the_slip_within_the_cone(p: FrictionParams) -> None:
     force = friction_force(slip, fn, p)
     speed = np.linalg.norm(slip, axis=1)
     expected = -(stribeck_coefficient(speed, p) * fn / speed)[:, None] * slip
-    np.testing.assert_allclose(force, expected, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(force, expected, rtol=FRICTION_REL_TOL, atol=FRICTION_REL_TOL)
     assert np.all(np.einsum("ij,ij->i", force, slip) <= 0.0)  # opposite the slip
-    cross = np.cross(force, slip)
-    assert np.all(np.linalg.norm(cross, axis=1) <= 1e-12 * np.linalg.norm(force, axis=1) * speed)
+    cross = np.linalg.norm(np.cross(force, slip), axis=1)
+    assert np.all(cross <= FRICTION_REL_TOL * np.linalg.norm(force, axis=1) * speed)
     assert np.all(force[:, 2] == 0.0)  # tangential
-    assert np.all(np.linalg.norm(force, axis=1) <= p.mu_s * fn * (1 + 1e-12))
+    assert np.all(np.linalg.norm(force, axis=1) <= p.mu_s * fn * (1 + FRICTION_REL_TOL))
 
 
 def test_friction_is_zero_without_slip_or_load() -> None:
@@ -229,7 +233,25 @@ def test_friction_ignores_the_normal_component_of_the_slip() -> None:
     tangential = _tangential_slips(11, 50)
     slip = tangential + np.array([0.0, 0.0, 0.3])  # 0.3 m/s along the flat ground's normal
     force = friction_force(slip, 100.0, p)
-    np.testing.assert_allclose(force, friction_force(tangential, 100.0, p), atol=1e-12)
+    expected = friction_force(tangential, 100.0, p)
+    np.testing.assert_allclose(force, expected, rtol=0, atol=FRICTION_REL_TOL * 100.0)
+
+
+def test_friction_is_tangential_to_any_surface_normal() -> None:
+    p = FrictionParams()
+    r = rng(19)
+    normal = r.normal(size=(N_SAMPLES, 3))
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    slip = r.normal(size=(N_SAMPLES, 3))
+    fn = r.uniform(0.0, 500.0, N_SAMPLES)
+    force = friction_force(slip, fn, p, surface_normal=normal)
+    tangential = slip - np.einsum("ij,ij->i", slip, normal)[:, None] * normal
+    speed = np.linalg.norm(tangential, axis=1)
+    expected = -(stribeck_coefficient(speed, p) * fn / speed)[:, None] * tangential
+    np.testing.assert_allclose(force, expected, rtol=FRICTION_REL_TOL, atol=FRICTION_REL_TOL)
+    along_normal = np.abs(np.einsum("ij,ij->i", force, normal))
+    assert np.all(along_normal <= FRICTION_REL_TOL * (1.0 + fn))
+    assert np.all(np.linalg.norm(force, axis=1) <= p.mu_s * fn * (1 + FRICTION_REL_TOL))
 
 
 # ----------------------------------------------------------------------------- validation

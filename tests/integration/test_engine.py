@@ -1,0 +1,814 @@
+"""Whole-scenario tests of the contact dynamics engine against analytic anchors.
+
+Modelling facts these tests rely on (see :mod:`uavland.simulation`):
+
+* the contact force acts at the contact sphere's centre, so a sphere never rolls: friction
+  decelerates its centre as it would a sliding block, and a ball on an incline slides or
+  sticks like a block (a real ball would roll);
+* the scheme is semi-implicit Euler on the Lie group (v += dt a, then q = q (+) dt v), first
+  order, with the normal damping and the friction implicit with each footpad's inverse
+  effective mass.
+"""
+
+from __future__ import annotations
+
+import math
+import site
+import sysconfig
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.optimize import brentq
+
+from uavland.absorber import AbsorberParams
+from uavland.actuators import ServoParams
+from uavland.contact import ContactParams, FrictionParams, hertz_impact, stribeck_coefficient
+from uavland.errors import (
+    InitialPenetrationError,
+    ParameterError,
+    SimulationDiverged,
+    StableStepWarning,
+)
+from uavland.gear import adapt, rest_on_terrain
+from uavland.physics import Physics
+from uavland.simulation import Simulation
+from uavland.terrain import Flat, Slope, Terrain
+from uavland.trajectory import Trajectory
+from uavland.vehicle.model import Footpad, Vehicle
+
+G = 9.81  # [m/s^2], Physics' default
+BALL_RADIUS = 0.05  # [m], tests/assets/ball.urdf
+DEFAULT_DT = 2e-4  # [s], Simulation's default
+RNG_SEED = 20240613
+
+# ---------------------------------------------------------------------------- tolerances
+# Hertz impact (peak penetration, peak force, duration, restitution): 1e-3 relative, asked.
+# At 200 steps per contact the scheme's errors are ~1e-5 (peak -7.6e-6, force -1.1e-5,
+# duration -1.3e-5 against the exact coefficient 3.2180655 and -2.3e-5 against hertz_impact's
+# 5-digit 3.2181, restitution -7.6e-7): the same figures for every (K, v0), since the impact
+# is self-similar in units of its duration.
+HERTZ_REL_TOL = 1e-3
+# Steps per analytic contact duration. The duration comes from the sub-step interpolated zero
+# crossings of the logged penetration: counting the logged contact flags instead is off by up
+# to one step, 1/N (exactly -1e-3 at 1000 steps when touchdown falls on a sample), too coarse
+# for 1e-3 even at 1000 steps; with the interpolation 200 steps are plenty.
+HERTZ_STEPS_PER_CONTACT = 200
+# Static penetration (m g / (n K))^(2/3): 1e-3 relative, asked; a settled state balances the
+# forces exactly, so the penetration agrees to round-off (1e-12 seen).
+STATIC_PENETRATION_REL_TOL = 1e-3
+# Sum of the settled normal forces against m g: the damping term vanishes at rest (|v| <
+# 1e-13 after 0.3 s), so the sum is exact to round-off of ~10 N (0 seen); 1e-9 relative.
+WEIGHT_REL_TOL = 1e-9
+# Sliding distance v0^2 / (2 mu g): 0.5 %, asked. Semi-implicit Euler sums dt v_{n+1}, off by
+# ~v0 dt / 2 relative to the distance, plus the viscous tail below v_eps: 4.0e-4 seen at
+# dt = 1e-4 (the Stribeck hump, acting only below v_m, adds 2.6e-4 over the mu_m distance).
+SLIDING_REL_TOL = 5e-3
+# Acceleration down an incline beyond the stick angle, g (sin a - mu_m cos a): 1 %, asked; the
+# implicit friction's factor 1 / (1 + dt mu F_n g_t / |v|) shifts it by 3.0e-3 (40 deg) and
+# 1.2e-3 (45 deg) at dt = 2e-4 above 0.5 m/s.
+INCLINE_ACCELERATION_REL_TOL = 1e-2
+# A ball at rest on an incline creeps at the steady state of the regularised friction; the
+# first millisecond of settling into the contact adds at most this drift [m] (0 seen at 10 and
+# 20 deg, 2.2e-6 m at 30 deg, 5e-5 s steps).
+INCLINE_SETTLE_ALLOWANCE_M = 1e-5
+# Creep speed against the steady state of the discrete implicit friction law: the measured
+# slope of a straight line, 1e-10 relative seen; 1e-6 allows for the fit's window.
+CREEP_REL_TOL = 1e-6
+# Free flight of a rigid vehicle: the exact discrete solution, 1e-9 m asked; the positions are
+# sums of up to 1000 terms of O(1e-4 m), round-off ~1e-14 m (7e-15 seen).
+FREE_FLIGHT_TOL_M = 1e-9
+# Momentum in flight (gravity 0, internal absorber and servo forces): conserved in continuous
+# time, not by the discrete scheme: the velocity update uses M(q_n) and the configuration
+# update changes the joints, so each step errs by O(dt^2) and the drift after a fixed time is
+# O(dt). Seen after 0.2 s at dt = 2e-4: 6.3e-5 (linear) and 4.0e-5 (angular) of |p| and |L|,
+# halving with dt (ratios 2.000 and 2.000). The bound is 3x that; the halving is asserted too.
+MOMENTUM_REL_TOL = 2e-4
+MOMENTUM_ORDER_RANGE = (1.6, 2.4)  # drift(dt) / drift(dt / 2) of a first-order drift
+# Energy of an undamped bouncing ball, sampled at the apex of each flight (where the scheme's
+# bounded O(dt) energy oscillation vanishes with the velocity): 1e-4 relative over ten
+# bounces, asked (9e-7 seen at dt = 5e-5). Pointwise the mechanical energy oscillates by
+# (dt / 2) F v, the first-order term of semi-implicit Euler's shadow energy (3.5e-3 seen in
+# contact); E + (dt / 2) F v is conserved to O(dt^2) (1.7e-5 seen): also bounded by 1e-4.
+ENERGY_REL_TOL = 1e-4
+# "Never grows": consecutive 1 kHz samples of an energy of ~130 J, round-off ~1e-13 J; the
+# largest step seen is a decrease (-6e-7 J locked, -1.2e-5 J with servos).
+ENERGY_ROUNDOFF_J = 1e-9
+# energy_balance_error of the paper's vehicle dropped 2 cm at 1 m/s onto flat ground, 0.6 s at
+# dt = 2e-4, relative to the initial mechanical energy (132.5 J): 2.4e-3 (servos) and
+# 2.9e-3 (locked) seen, 1.6 % and 1.7 % of the 20-23 J dissipated. It is the integrator's
+# first-order energy error (the dissipation is accumulated as dt F_d(n) v(n+1), one step apart
+# from the forces that acted) and shrinks with dt (1.4e-3 and 1.2e-3 at dt / 2). Bound: 5e-3.
+ENERGY_BALANCE_REL_TOL = 5e-3
+# Observed order of convergence in dt, asked; the error of a first-order scheme.
+ORDER_RANGE = (0.8, 1.3)
+# Settled quadruped: the normal forces against m g once every velocity stayed below 1e-3 for
+# 0.1 s (settle=True); the remaining damping force is D |v| < 1.5 N at worst, but the decay
+# is exponential and 7e-10 relative is seen at the stop. Bound 1e-6.
+QUADRUPED_WEIGHT_REL_TOL = 1e-6
+# Chatter detector: fraction of the last 100 steps in which a loaded footpad's friction force
+# reverses. A period-2 cycle reverses at every step (1.0 seen at the default dt); a resting or
+# sliding footpad never does (0.0 seen at dt = 1e-4). Forces below FORCE_ROUNDOFF_N count as
+# unloaded (round-off at rest, ~1e-14 N seen).
+CHATTER_FRACTION_MAX = 0.1
+FORCE_ROUNDOFF_N = 1e-6
+
+NO_HUMP = FrictionParams(mu_s=0.6, mu_m=0.6)
+STRIBECK = FrictionParams(mu_s=0.8, mu_m=0.6, v_m=0.1, v_eps=1e-3)
+
+
+# ---------------------------------------------------------------------------- helpers
+def _quiet_sim(vehicle: Vehicle, terrain: Terrain, physics: Physics, dt: float) -> Simulation:
+    """A Simulation that must not warn about its step."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StableStepWarning)
+        return Simulation(vehicle, terrain, physics, dt=dt)
+
+
+def _ball_state(z: float, v: tuple[float, ...] = (0.0,) * 6) -> tuple[np.ndarray, np.ndarray]:
+    q = np.array([0.0, 0.0, z, 0.0, 0.0, 0.0, 1.0])
+    return q, np.array(v, dtype=float)
+
+
+def _zero_crossing(t: np.ndarray, d: np.ndarray, i: int) -> float:
+    """Time where d crosses zero between samples i and i + 1 (linear interpolation)."""
+    return float(t[i] + d[i] / (d[i] - d[i + 1]) * (t[i + 1] - t[i]))
+
+
+def _touchdown(vehicle: Vehicle, terrain: Terrain | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's vehicle adapted to the terrain: (configuration at touchdown, targets)."""
+    terrain = Flat() if terrain is None else terrain
+    touchdown = adapt(vehicle, terrain)
+    return touchdown.configuration(vehicle), touchdown.motor_targets(vehicle)
+
+
+# ---------------------------------------------------------------------------- Hertz impact
+HERTZ_CASES = [
+    pytest.param(1.0e6, 1.0, id="K=1e6-v=1"),
+    pytest.param(2.0e7, 0.5, id="K=2e7-v=0.5"),
+    pytest.param(2.0e7, 2.0, id="K=2e7-v=2"),
+]
+# Exact coefficient of the Hertz contact duration (the 3.2181 of hertz_impact, unrounded).
+HERTZ_DURATION_COEFFICIENT = (
+    2.0 * 1.25**0.4 * math.gamma(0.4) * math.gamma(0.5) / (2.5 * math.gamma(0.9))
+)
+
+
+@pytest.mark.parametrize(("stiffness", "speed"), HERTZ_CASES)
+def test_hertz_impact(ball: Vehicle, stiffness: float, speed: float) -> None:
+    mass = ball.total_mass
+    ref = hertz_impact(mass, speed, stiffness)
+    duration = HERTZ_DURATION_COEFFICIENT * (mass**2 / (stiffness**2 * speed)) ** 0.2
+    dt = ref["duration"] / HERTZ_STEPS_PER_CONTACT
+    physics = Physics(gravity=0.0, contact=ContactParams(stiffness=stiffness, damping=0.0))
+    sim = _quiet_sim(ball, Flat(), physics, dt)
+    gap = 0.37 * speed * dt  # just above the ground, touching within the first step
+    state = _ball_state(BALL_RADIUS + gap, (0.0, 0.0, -speed, 0.0, 0.0, 0.0))
+    traj = sim.run(state, 1.5 * duration, log_rate=1.0 / dt)
+    assert len(traj) > 1.4 * HERTZ_STEPS_PER_CONTACT  # every step logged
+
+    depth = traj.penetration[:, 0]
+    inside = np.nonzero(depth > 0.0)[0]
+    assert np.all(np.diff(inside) == 1)  # a single contact
+    t_in = _zero_crossing(traj.time, depth, inside[0] - 1)
+    t_out = _zero_crossing(traj.time, depth, inside[-1])
+    rebound = traj.base_linear_velocity[-1, 2]
+
+    assert depth.max() == pytest.approx(ref["peak_penetration"], rel=HERTZ_REL_TOL)
+    assert traj.normal_force[:, 0].max() == pytest.approx(ref["peak_force"], rel=HERTZ_REL_TOL)
+    assert t_out - t_in == pytest.approx(duration, rel=HERTZ_REL_TOL)
+    assert t_out - t_in == pytest.approx(ref["duration"], rel=HERTZ_REL_TOL)
+    assert rebound / speed == pytest.approx(1.0, abs=HERTZ_REL_TOL)
+    assert traj.contact_active[:, 0].sum() == inside.size  # the flag agrees with the depth
+
+
+# ---------------------------------------------------------------------------- static
+@pytest.mark.parametrize("fixture", ["ball", "box4"])
+def test_static_penetration_and_weight(request: pytest.FixtureRequest, fixture: str) -> None:
+    vehicle: Vehicle = request.getfixturevalue(fixture)
+    physics = Physics()  # damping on
+    sim = _quiet_sim(vehicle, Flat(), physics, DEFAULT_DT)
+    q = rest_on_terrain(vehicle, Flat())
+    traj = sim.run((q, np.zeros(vehicle.nv)), 0.3)
+    weight = vehicle.total_mass * G
+    n = vehicle.n_footpads
+    expected = (weight / (n * physics.contact.stiffness)) ** (2.0 / 3.0)
+    assert np.max(np.abs(traj.v[-1])) < 1e-9  # settled
+    np.testing.assert_allclose(traj.penetration[-1], expected, rtol=STATIC_PENETRATION_REL_TOL)
+    assert traj.normal_force[-1].sum() == pytest.approx(weight, rel=WEIGHT_REL_TOL)
+
+
+# ---------------------------------------------------------------------------- sliding
+def _slide(ball: Vehicle, friction: FrictionParams, speed: float, heading_deg: float) -> float:
+    dt = 1e-4
+    sim = _quiet_sim(ball, Flat(), Physics(friction=friction), dt)
+    h = math.radians(heading_deg)
+    state = _ball_state(BALL_RADIUS, (speed * math.cos(h), speed * math.sin(h), 0, 0, 0, 0))
+    duration = 1.3 * speed / (friction.mu_m * G)
+    traj = sim.run(state, duration, log_rate=100.0)
+    final = traj.base_linear_velocity[-1]
+    assert np.linalg.norm(final) < friction.v_eps  # stopped
+    assert np.all(traj.v[:, 3:] == 0.0)  # friction acts at the centre: the ball never spins
+    moved = traj.base_position[-1, :2] - traj.base_position[0, :2]
+    # straight along the initial heading
+    assert abs(moved[0] * math.sin(h) - moved[1] * math.cos(h)) < 1e-9
+    return float(np.linalg.norm(moved))
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 135.0])
+def test_sliding_distance_without_stribeck_hump(ball: Vehicle, heading_deg: float) -> None:
+    speed = 2.0  # [m/s]
+    distance = _slide(ball, NO_HUMP, speed, heading_deg)
+    assert distance == pytest.approx(speed**2 / (2 * NO_HUMP.mu_m * G), rel=SLIDING_REL_TOL)
+
+
+def test_sliding_distance_with_stribeck_hump(ball: Vehicle) -> None:
+    speed = 2.0  # [m/s]
+    distance = _slide(ball, STRIBECK, speed, 30.0)
+    shortest = speed**2 / (2 * STRIBECK.mu_s * G)
+    longest = speed**2 / (2 * STRIBECK.mu_m * G)
+    assert shortest * (1 - SLIDING_REL_TOL) < distance < longest * (1 + SLIDING_REL_TOL)
+
+
+# ---------------------------------------------------------------------------- incline
+def _incline(ball: Vehicle, angle_deg: float, dt: float, duration: float) -> tuple:
+    """Ball released at rest, touching Slope(angle_deg) (rising towards +y).
+
+    Returns (time, downhill displacement along the slope, downhill speed).
+    """
+    a = math.radians(angle_deg)
+    sim = _quiet_sim(ball, Slope(angle_deg=angle_deg), Physics(friction=STRIBECK), dt)
+    traj = sim.run(_ball_state(BALL_RADIUS / math.cos(a)), duration, log_rate=1000.0)
+    assert np.all(traj.v[:, 3:] == 0.0)  # no rolling: the contact force acts at the centre
+    downhill = np.array([0.0, -math.cos(a), -math.sin(a)])
+    s = (traj.base_position - traj.base_position[0]) @ downhill
+    return traj.time, s, traj.base_linear_velocity @ downhill
+
+
+def _creep_speed(angle_deg: float, dt: float, mass: float = 1.0) -> float:
+    """Steady slip speed of the discrete implicit friction under the slope's pull.
+
+    The kernel's friction is F = c v / (1 + dt c g_t), c = mu(v) F_n / v, g_t = 1 / m for the
+    ball; at steady state it balances m g sin a.
+    """
+    a = math.radians(angle_deg)
+    fn, pull = mass * G * math.cos(a), mass * G * math.sin(a)
+
+    def residual(v: float) -> float:
+        c = float(stribeck_coefficient(v, STRIBECK)) * fn / v
+        return c * v / (1.0 + dt * c / mass) - pull
+
+    return float(brentq(residual, 1e-12, STRIBECK.v_m, xtol=1e-16, rtol=1e-14))
+
+
+@pytest.mark.parametrize("angle_deg", [10.0, 20.0])
+def test_incline_below_stick_angle_holds(ball: Vehicle, angle_deg: float) -> None:
+    # tan a < mu_s: the regularised friction lets the ball creep below v_eps. The creep speed
+    # grows with dt (see test_creep_speed_is_the_discrete_steady_state), so this runs at a
+    # fine step; the default step is the xfail below.
+    assert math.tan(math.radians(angle_deg)) < STRIBECK.mu_s
+    t, s, _ = _incline(ball, angle_deg, 5e-5, 0.5)
+    assert np.all(s <= STRIBECK.v_eps * t + INCLINE_SETTLE_ALLOWANCE_M)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the implicit friction F = -c v_n / (1 + dt c g_t) leaves out the tangential load's "
+    "own dt-increment of the slip velocity (kernel.py step_kernel, friction block): a loaded "
+    "sticking footpad creeps at f_t / c + dt g_t f_t instead of f_t / c, and once that exceeds "
+    "v_eps at dt g_t f_t mu / (mu - tan a); at the default dt a ball on a 30 deg slope (stick "
+    "angle 38.7 deg) creeps at 3.66 v_eps, 1.8 mm in 0.5 s",
+)
+def test_incline_below_stick_angle_holds_at_the_default_step(ball: Vehicle) -> None:
+    t, s, _ = _incline(ball, 30.0, DEFAULT_DT, 0.5)
+    assert np.all(s <= STRIBECK.v_eps * t + INCLINE_SETTLE_ALLOWANCE_M)
+
+
+@pytest.mark.parametrize("angle_deg", [10.0, 20.0, 30.0])
+@pytest.mark.parametrize("dt", [DEFAULT_DT, 5e-5])
+def test_creep_speed_is_the_discrete_steady_state(
+    ball: Vehicle, angle_deg: float, dt: float
+) -> None:
+    t, s, _ = _incline(ball, angle_deg, dt, 0.3)
+    late = t > 0.1  # the settling transient is over within ~10 ms
+    slope = np.polyfit(t[late], s[late], 1)[0]
+    assert slope == pytest.approx(_creep_speed(angle_deg, dt), rel=CREEP_REL_TOL)
+
+
+@pytest.mark.parametrize("angle_deg", [40.0, 45.0])
+def test_incline_above_stick_angle_slides(ball: Vehicle, angle_deg: float) -> None:
+    a = math.radians(angle_deg)
+    assert math.tan(a) > STRIBECK.mu_s
+    t, _, speed = _incline(ball, angle_deg, DEFAULT_DT, 0.6)
+    fast = speed > 0.5  # well beyond v_m: mu = mu_m
+    assert fast.sum() > 100
+    acceleration = np.polyfit(t[fast], speed[fast], 1)[0]
+    expected = G * (math.sin(a) - STRIBECK.mu_m * math.cos(a))
+    assert acceleration == pytest.approx(expected, rel=INCLINE_ACCELERATION_REL_TOL)
+
+
+# ---------------------------------------------------------------------------- free flight
+def _free_fall(vehicle: Vehicle, physics: Physics, base_quaternion: np.ndarray) -> float:
+    """Largest deviation of the base from semi-implicit Euler's exact free fall [m]."""
+    dt, n, z0, vz0 = DEFAULT_DT, 1000, 5.0, -1.5  # [s], steps, [m], [m/s]
+    q = vehicle.nominal_configuration()
+    q[2] = z0
+    q[3:7] = base_quaternion
+    rotation = pin.Quaternion(base_quaternion).toRotationMatrix()
+    v = np.zeros(vehicle.nv)
+    v[:3] = rotation.T @ np.array([0.0, 0.0, vz0])  # Pinocchio's v is in the base frame
+    sim = _quiet_sim(vehicle, Flat(), physics, dt)
+    traj = sim.run((q, v), n * dt, log_rate=1.0 / dt)
+    k = np.arange(len(traj))
+    exact = np.zeros((k.size, 3))
+    exact[:, 2] = z0 + vz0 * k * dt - G * dt**2 * k * (k + 1) / 2.0
+    assert np.all(traj.penetration < -1.0)  # far from the ground
+    return float(np.max(np.abs(traj.base_position - exact)))
+
+
+ORIENTATIONS = [
+    pytest.param(np.array([0.0, 0.0, 0.0, 1.0]), id="level"),
+    pytest.param(
+        np.array([0.1, -0.2, 0.3, 0.9]) / np.linalg.norm([0.1, -0.2, 0.3, 0.9]), id="tilted"
+    ),
+]
+
+
+@pytest.mark.parametrize("quaternion", ORIENTATIONS)
+def test_free_flight_is_the_exact_discrete_free_fall(
+    paper_vehicle: Vehicle, quaternion: np.ndarray
+) -> None:
+    # Zero joint velocities, joints at the servo targets (servo torque 0, servo damping on).
+    # Without absorber preload the nominal pose is an equilibrium of every internal force, so
+    # the vehicle falls as a rigid body.
+    physics = Physics(absorber=AbsorberParams(preload=0.0))
+    assert _free_fall(paper_vehicle, physics, quaternion) < FREE_FLIGHT_TOL_M
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="with the default 60 N preload the nominal pose is not at rest in flight: each "
+    "absorber sits at stroke 0 where the preload is unopposed (the extension stop acts only for "
+    "stroke < 0, absorber.py absorber_force_scalar), so the ankles spring out to "
+    "-F0 / (K + K_stop) = -3e-5 m and the base leaves the rigid free fall by 1.4e-6 m",
+)
+def test_free_flight_with_default_physics_is_the_exact_discrete_free_fall(
+    paper_vehicle: Vehicle,
+) -> None:
+    assert _free_fall(paper_vehicle, Physics(), ORIENTATIONS[0].values[0]) < FREE_FLIGHT_TOL_M
+
+
+def _momentum_drift(vehicle: Vehicle, dt: float) -> tuple[float, float, Trajectory]:
+    physics = Physics(gravity=0.0)  # absorbers and servos active
+    sim = _quiet_sim(vehicle, Flat(), physics, dt)
+    q = vehicle.nominal_configuration()
+    q[2] = 5.0
+    v = np.random.default_rng(RNG_SEED).normal(size=vehicle.nv) * 0.5
+    traj = sim.run((q, v), 0.2, log_rate=1000.0)
+    model = sim.model
+    data = model.createData()
+    h = []
+    for qi, vi in zip(traj.q, traj.v, strict=True):
+        pin.computeCentroidalMomentum(model, data, qi, vi)  # about the CoM, world axes
+        h.append(np.concatenate([data.hg.linear, data.hg.angular]))
+    h = np.array(h)
+    drift = np.abs(h - h[0])
+    linear = float(drift[:, :3].max() / np.linalg.norm(h[0, :3]))
+    angular = float(drift[:, 3:].max() / np.linalg.norm(h[0, 3:]))
+    # the linear momentum is m times the velocity of the centre of mass
+    pin.centerOfMass(model, data, traj.q[-1], traj.v[-1])
+    com_velocity = np.asarray(data.vcom[0])
+    np.testing.assert_allclose(h[-1, :3], vehicle.total_mass * com_velocity, rtol=1e-12)
+    return linear, angular, traj
+
+
+def test_momentum_is_conserved_in_flight(paper_vehicle: Vehicle) -> None:
+    linear, angular, traj = _momentum_drift(paper_vehicle, DEFAULT_DT)
+    assert linear < MOMENTUM_REL_TOL
+    assert angular < MOMENTUM_REL_TOL
+    # the internal forces really act
+    assert abs(traj.servo_work[-1]) > 1e-3
+    assert np.ptp(traj.stroke) > 1e-6
+    # and the drift is the integrator's: first order in dt
+    linear_half, angular_half, _ = _momentum_drift(paper_vehicle, DEFAULT_DT / 2)
+    lo, hi = MOMENTUM_ORDER_RANGE
+    assert lo < linear / linear_half < hi
+    assert lo < angular / angular_half < hi
+
+
+# ---------------------------------------------------------------------------- energy
+@pytest.fixture(scope="module")
+def undamped_bounces(ball: Vehicle) -> tuple[Trajectory, float]:
+    """Ten bounces of the ball dropped from 5 cm, no damping, dt = 5e-5 (256 steps/contact)."""
+    dt, drop = 5e-5, 0.05  # [s], [m]
+    stiffness = 1.0e6  # [N/m^1.5]: soft, so each contact spans hundreds of steps
+    physics = Physics(contact=ContactParams(stiffness=stiffness, damping=0.0))
+    sim = _quiet_sim(ball, Flat(), physics, dt)
+    impact = math.sqrt(2 * G * drop)
+    period = 2 * impact / G + hertz_impact(ball.total_mass, impact, stiffness)["duration"]
+    traj = sim.run(_ball_state(BALL_RADIUS + drop), 10.5 * period, log_rate=1.0 / dt)
+    return traj, dt
+
+
+def test_undamped_bounces_keep_their_energy(undamped_bounces: tuple[Trajectory, float]) -> None:
+    traj, dt = undamped_bounces
+    energy = traj.total_energy
+    e0 = energy[0]
+    vz = traj.v[:, 2]
+    apex = np.nonzero((vz[:-1] > 0.0) & (vz[1:] <= 0.0))[0]
+    assert apex.size >= 10  # ten bounces
+    assert np.max(np.abs(energy[apex] - e0)) <= ENERGY_REL_TOL * e0
+    # pointwise: the shadow energy of semi-implicit Euler, E + (dt / 2) F . v, F the net force
+    net_force = traj.normal_force[:, 0] - traj.meta["total_mass_kg"] * G
+    shadow = energy + 0.5 * dt * net_force * vz
+    assert np.max(np.abs(shadow - shadow[0])) <= ENERGY_REL_TOL * e0
+    # no dissipation is booked
+    assert np.max(np.abs(traj.dissipated_energy)) <= 1e-12 * e0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="not a drift: semi-implicit Euler's mechanical energy oscillates by (dt / 2) F v "
+    "during each contact, 3.5e-3 relative at dt = 5e-5 (the apex energies keep 9e-7 and the "
+    "shadow energy 1.7e-5: test_undamped_bounces_keep_their_energy)",
+)
+def test_undamped_bounces_keep_their_energy_at_every_sample(
+    undamped_bounces: tuple[Trajectory, float],
+) -> None:
+    energy = undamped_bounces[0].total_energy
+    assert np.max(np.abs(energy - energy[0])) <= ENERGY_REL_TOL * energy[0]
+
+
+SERVO_MODES = [pytest.param("servo", id="servos"), pytest.param("locked", id="locked")]
+
+
+def _paper_drop(vehicle: Vehicle, mode: str, dt: float) -> Trajectory:
+    """The paper's vehicle dropped from 2 cm at 1 m/s onto flat ground, damping on, 0.6 s."""
+    q, targets = _touchdown(vehicle)
+    q[2] += 0.02
+    v = np.zeros(vehicle.nv)
+    v[2] = -1.0
+    physics = Physics(servo=ServoParams(mode=mode))  # type: ignore[arg-type]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StableStepWarning)
+        sim = Simulation(vehicle, Flat(), physics, dt=dt, targets=targets)
+    return sim.run((q, v), 0.6, log_rate=1000.0)
+
+
+@pytest.mark.parametrize("mode", SERVO_MODES)
+def test_damped_landing_never_gains_energy(paper_vehicle: Vehicle, mode: str) -> None:
+    traj = _paper_drop(paper_vehicle, mode, DEFAULT_DT)
+    assert traj.dissipated_energy[-1] > 10.0  # [J]: the landing really dissipates
+    # The servos are PD springs whose stored energy is not in total_energy: with them, the
+    # mechanical energy minus the servos' work is what may not grow (the mechanical energy
+    # alone rises by up to 1e-3 J between samples while the servo springs give energy back).
+    budget = traj.total_energy - traj.servo_work
+    assert np.max(np.diff(budget)) <= ENERGY_ROUNDOFF_J
+    if mode == "locked":
+        assert np.all(traj.servo_work == 0.0)
+
+
+@pytest.mark.parametrize("mode", SERVO_MODES)
+def test_energy_balance_error_is_small_and_first_order(paper_vehicle: Vehicle, mode: str) -> None:
+    coarse = _paper_drop(paper_vehicle, mode, DEFAULT_DT)
+    fine = _paper_drop(paper_vehicle, mode, DEFAULT_DT / 2)
+    e0 = coarse.total_energy[0]
+    err_coarse = np.max(np.abs(coarse.energy_balance_error))
+    err_fine = np.max(np.abs(fine.energy_balance_error))
+    assert err_coarse <= ENERGY_BALANCE_REL_TOL * e0
+    assert err_fine < 0.75 * err_coarse  # shrinks with dt
+    assert coarse.energy_balance_error[0] == 0.0
+
+
+# ---------------------------------------------------------------------------- convergence
+def _ball_position(
+    ball: Vehicle, physics: Physics, z0: float, vx: float, duration: float
+) -> Callable[[float], np.ndarray]:
+    def run(dt: float) -> np.ndarray:
+        sim = _quiet_sim(ball, Flat(), physics, dt)
+        traj = sim.run(_ball_state(z0, (vx, 0, 0, 0, 0, 0)), duration, log_rate=10.0)
+        assert traj.time[-1] == pytest.approx(duration, abs=1e-12)
+        return traj.base_position[-1]
+
+    return run
+
+
+CONVERGENCE = [
+    # free fall far above the ground: compared with the exact continuous solution
+    pytest.param("free-fall", id="free-fall"),
+    # a bounce (5 cm drop, sliding at 0.3 m/s), position after the rebound at 0.16 s; the
+    # contact laws are chosen without a force jump at touchdown: with Kelvin-Voigt damping
+    # the force jumps by D v at touchdown, and where touchdown falls within a step makes the
+    # error constant erratic (orders 0.6 and 2.2 seen), not the order
+    pytest.param("hertz-undamped", id="hertz-undamped-bounce"),
+    pytest.param("hunt-crossley", id="hunt-crossley-bounce"),
+]
+
+
+@pytest.mark.parametrize("scenario", CONVERGENCE)
+def test_first_order_convergence_in_dt(ball: Vehicle, scenario: str) -> None:
+    duration = 0.16  # [s]
+    dts = [2e-4, 1e-4, 5e-5]
+    if scenario == "free-fall":
+        z0 = 10.0
+        run = _ball_position(ball, Physics(), z0, 0.0, duration)
+        reference = np.array([0.0, 0.0, z0 - 0.5 * G * duration**2])
+    else:
+        contact = (
+            ContactParams(stiffness=1.0e6, damping=0.0)
+            if scenario == "hertz-undamped"
+            else ContactParams(stiffness=1.0e6, law="hunt-crossley", hc_damping=0.5)
+        )
+        run = _ball_position(ball, Physics(contact=contact), BALL_RADIUS + 0.05, 0.3, duration)
+        reference = run(dts[0] / 64)
+    errors = np.array([np.linalg.norm(run(dt) - reference) for dt in dts])
+    orders = np.log2(errors[:-1] / errors[1:])
+    lo, hi = ORDER_RANGE
+    assert np.all((orders > lo) & (orders < hi)), f"errors {errors}, orders {orders}"
+
+
+# ---------------------------------------------------------------------------- quadruped
+SOLO_FEET = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
+SOLO_FOOT_RADIUS = 0.016  # [m], about solo's foot
+# example-robot-data's solo.srdf "straight_standing" pose
+SOLO_STANDING = {"HFE": (0.8, 0.8, -0.8, -0.8), "KFE": (-1.6, -1.6, 1.6, 1.6)}
+
+
+def _example_robot_data_urdf(relative: str) -> Path:
+    """A URDF of example-robot-data, which installs no Python module (cmeel prefix only)."""
+    roots = [sysconfig.get_paths()["purelib"], *site.getsitepackages()]
+    for root in roots:
+        path = Path(root) / "cmeel.prefix/share/example-robot-data/robots" / relative
+        if path.is_file():
+            return path
+    pytest.skip(f"example-robot-data is not installed ({relative} not found)")
+
+
+@pytest.fixture(scope="module")
+def solo12_locked() -> Vehicle:
+    """Solo12 with its 12 motor joints locked at the standing pose.
+
+    from_urdf vehicles get no servos, and the locked mode of ServoParams only applies to the
+    paper's legs: unactuated, solo's legs fold and its base sinks through the ground (only
+    the feet have contacts). So the joints are locked here with pin.buildReducedModel.
+    """
+    path = _example_robot_data_urdf("solo_description/robots/solo12.urdf")
+    full = Vehicle.from_urdf(path, SOLO_FEET, SOLO_FOOT_RADIUS)
+    model = full.model
+    q = pin.neutral(model)
+    for joint, angles in SOLO_STANDING.items():
+        for leg, angle in zip(("FL", "FR", "HL", "HR"), angles, strict=True):
+            q[model.joints[model.getJointId(f"{leg}_{joint}")].idx_q] = angle
+    locked = [model.getJointId(name) for name in full.joint_names]
+    reduced = pin.buildReducedModel(model, locked, q)
+    footpads = [
+        Footpad(name, int(reduced.getFrameId(name)), SOLO_FOOT_RADIUS, i + 1)
+        for i, name in enumerate(SOLO_FEET)
+    ]
+    return Vehicle(reduced, name="solo12_locked", footpads=footpads)
+
+
+def _drop_solo(vehicle: Vehicle, dt: float) -> Trajectory:
+    q = rest_on_terrain(vehicle, Flat())
+    q[2] += 0.02  # [m] drop
+    sim = _quiet_sim(vehicle, Flat(), Physics(), dt)
+    return sim.run((q, np.zeros(vehicle.nv)), 1.0, settle=True)
+
+
+def test_quadruped_settles_on_its_weight(solo12_locked: Vehicle) -> None:
+    traj = _drop_solo(solo12_locked, 5e-5)
+    assert traj.meta["stop_reason"] == "settled"
+    weight = solo12_locked.total_mass * G
+    assert traj.normal_force[-1].sum() == pytest.approx(weight, rel=QUADRUPED_WEIGHT_REL_TOL)
+    assert np.all(traj.normal_force[-1] > 0.2 * weight)  # on all four feet
+
+
+FRICTION_CHATTER = (
+    "friction chatter: each footpad's implicit friction uses only its own tangential inverse "
+    "effective mass g_t (kernel.py step_kernel, 'Backward Euler of the secant damper'; "
+    "simulation.py refresh_effective_masses keeps only the diagonal blocks of J M^-1 J^T), so "
+    "footpads sharing one body each apply the force that would stop them alone; together they "
+    "overshoot (stiff-limit step map eigenvalue -3.4 for box4's yaw, -3.3 for solo's roll) and "
+    "settle into a period-2 cycle at the default dt"
+)
+
+
+@pytest.mark.xfail(strict=True, reason=FRICTION_CHATTER)
+def test_quadruped_settles_at_the_default_step(solo12_locked: Vehicle) -> None:
+    traj = _drop_solo(solo12_locked, DEFAULT_DT)
+    assert traj.meta["stop_reason"] == "settled"
+
+
+# ---------------------------------------------------------------------------- chatter
+def _chatter(traj: Trajectory, footpad: int = 0, last: int = 100) -> float:
+    """Fraction of the last steps where the footpad's friction force reverses."""
+    force = traj.friction_force[-last - 1 :, footpad]
+    loaded = np.linalg.norm(force, axis=1) > FORCE_ROUNDOFF_N
+    reversed_ = np.einsum("ij,ij->i", force[1:], force[:-1]) < 0.0
+    both = loaded[1:] & loaded[:-1]
+    return float(np.mean(reversed_ & both))
+
+
+def _spinning_box(box4: Vehicle, dt: float) -> Trajectory:
+    q = rest_on_terrain(box4, Flat())
+    v = np.array([0.5, 0.3, 0.0, 0.0, 0.0, 1.0])  # sliding and spinning [m/s, rad/s]
+    sim = _quiet_sim(box4, Flat(), Physics(), dt)
+    return sim.run((q, v), 0.8, log_rate=1.0 / dt)
+
+
+def _locked_paper(vehicle: Vehicle, dt: float) -> Trajectory:
+    q, targets = _touchdown(vehicle)
+    q[2] += 0.01
+    physics = Physics(servo=ServoParams(mode="locked"))
+    sim = Simulation(vehicle, Flat(), physics, dt=dt, targets=targets)
+    return sim.run((q, np.zeros(vehicle.nv)), 1.5, log_rate=1.0 / dt)
+
+
+CHATTER_CASES = [
+    pytest.param("box4", _spinning_box, id="box4-spinning"),
+    pytest.param("paper_vehicle", _locked_paper, id="paper-locked"),
+]
+
+
+@pytest.mark.parametrize(("fixture", "scenario"), CHATTER_CASES)
+def test_resting_footpads_do_not_chatter_at_a_fine_step(
+    request: pytest.FixtureRequest, fixture: str, scenario: Callable[..., Trajectory]
+) -> None:
+    traj = scenario(request.getfixturevalue(fixture), 1e-4)
+    assert _chatter(traj) < CHATTER_FRACTION_MAX
+
+
+@pytest.mark.xfail(strict=True, reason=FRICTION_CHATTER)
+@pytest.mark.parametrize(("fixture", "scenario"), CHATTER_CASES)
+def test_resting_footpads_do_not_chatter_at_the_default_step(
+    request: pytest.FixtureRequest, fixture: str, scenario: Callable[..., Trajectory]
+) -> None:
+    traj = scenario(request.getfixturevalue(fixture), DEFAULT_DT)
+    assert _chatter(traj) < CHATTER_FRACTION_MAX
+
+
+def test_spinning_box_comes_to_rest_at_a_fine_step(box4: Vehicle) -> None:
+    traj = _spinning_box(box4, 1e-4)
+    assert np.max(np.abs(traj.v[-100:])) < 1e-9
+
+
+# ---------------------------------------------------------------------------- guards
+NAN_COORDINATES = [
+    pytest.param("q", 2, "q[2] (base z)", id="q-base-z"),
+    pytest.param("q", 9, "q[9] (leg1_knee)", id="q-leg1-knee"),
+    pytest.param("v", 4, "v[4] (base wy)", id="v-base-wy"),
+    pytest.param("v", 8, "v[8] (leg1_knee)", id="v-leg1-knee"),
+]
+
+
+@pytest.fixture(scope="module")
+def paper_sim(paper_vehicle: Vehicle) -> tuple[Simulation, np.ndarray]:
+    q, targets = _touchdown(paper_vehicle)
+    q[2] += 0.01
+    return Simulation(paper_vehicle, Flat(), Physics(), targets=targets), q
+
+
+def _nan_state(vehicle: Vehicle, q: np.ndarray, which: str, index: int) -> tuple:
+    q = q.copy()
+    v = np.zeros(vehicle.nv)
+    (q if which == "q" else v)[index] = np.nan
+    return q, v
+
+
+@pytest.mark.parametrize(("which", "index", "name"), NAN_COORDINATES)
+def test_nan_in_the_state_raises_simulation_diverged(
+    paper_sim: tuple[Simulation, np.ndarray], which: str, index: int, name: str
+) -> None:
+    sim, q = paper_sim
+    with pytest.raises(SimulationDiverged, match=r"non-finite value \(NaN/Inf\)") as info:
+        sim.run(_nan_state(sim.vehicle, q, which, index), 0.01)
+    assert "t = " in str(info.value) and "step" in str(info.value)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the initial state is never checked (simulation.py run ignores the status of the "
+    "first step_kernel call), so the NaN spreads through ABA and integrate_freeflyer to every "
+    "coordinate before the guard runs, and the message always names q[0] (base x)",
+)
+@pytest.mark.parametrize(("which", "index", "name"), NAN_COORDINATES)
+def test_nan_in_the_state_is_named(
+    paper_sim: tuple[Simulation, np.ndarray], which: str, index: int, name: str
+) -> None:
+    sim, q = paper_sim
+    with pytest.raises(SimulationDiverged) as info:
+        sim.run(_nan_state(sim.vehicle, q, which, index), 0.01)
+    assert name in str(info.value)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="run() hands its live q and v buffers to the stop callbacks (simulation.py run, "
+    "'any(f(t, q, v) for f in stops)'), so a callback can rewrite the state; the conventions "
+    "ask for copies or read-only arrays",
+)
+def test_stop_callbacks_cannot_change_the_state(paper_sim: tuple[Simulation, np.ndarray]) -> None:
+    sim, q = paper_sim
+    state = (q, np.zeros(sim.vehicle.nv))
+
+    def meddle(t: float, q: np.ndarray, v: np.ndarray) -> bool:
+        try:
+            v[2] = -5.0  # [m/s]
+        except ValueError:  # read-only: fine
+            pass
+        return False
+
+    plain = sim.run(state, 0.01)
+    meddled = sim.run(state, 0.01, stop=meddle)
+    np.testing.assert_array_equal(meddled.q, plain.q)
+
+
+def test_stiff_contact_warns_then_diverges(paper_vehicle: Vehicle) -> None:
+    q, targets = _touchdown(paper_vehicle)
+    q[2] += 0.01
+    stiff = Physics(contact=ContactParams(stiffness=Physics().contact.stiffness * 1e6))
+    with pytest.warns(StableStepWarning, match="contact stiffness") as record:
+        sim = Simulation(paper_vehicle, Flat(), stiff, targets=targets)
+    assert f"dt = {DEFAULT_DT:g} s exceeds" in str(record[0].message)
+    v = np.zeros(paper_vehicle.nv)
+    v[2] = -1.0
+    with pytest.raises(SimulationDiverged, match="runaway velocity|non-finite|tunnelled") as info:
+        sim.run((q, v), 0.2)
+    assert "diverged" in str(info.value) or "tunnelled" in str(info.value)
+
+
+def test_ten_times_the_step_warns(paper_vehicle: Vehicle) -> None:
+    _, targets = _touchdown(paper_vehicle)
+    with pytest.warns(StableStepWarning, match=r"dt = 0\.002 s exceeds the estimated stable step"):
+        Simulation(paper_vehicle, Flat(), Physics(), dt=10 * DEFAULT_DT, targets=targets)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StableStepWarning)
+        Simulation(paper_vehicle, Flat(), Physics(), dt=DEFAULT_DT, targets=targets)
+
+
+TILTS = [(0.05, -0.05), (0.05, 0.05), (-0.05, 0.05), (-0.05, -0.05)]  # roll, pitch [rad]
+
+
+@pytest.mark.parametrize(("roll", "pitch"), TILTS)
+def test_footpad_inside_the_ground_is_named(
+    paper_sim: tuple[Simulation, np.ndarray], roll: float, pitch: float
+) -> None:
+    sim, q = paper_sim
+    q = q.copy()
+    q[2] -= 0.01 + 0.005  # 5 mm below touchdown
+    q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(roll, pitch, 0.0)).coeffs()
+    depths = sim.contact_depths(q)
+    deepest = sim.vehicle.footpads[int(np.argmax(depths))].name
+    with pytest.raises(InitialPenetrationError) as info:
+        sim.run((q, np.zeros(sim.vehicle.nv)), 0.01)
+    message = str(info.value)
+    assert isinstance(info.value, ParameterError) and info.value.field == "state"
+    assert f"footpad {deepest} starts" in message and "inside the terrain" in message
+    others = [f.name for f in sim.vehicle.footpads if f.name != deepest]
+    assert not any(name in message for name in others)
+
+
+# ---------------------------------------------------------------------------- trajectory
+@pytest.fixture(scope="module")
+def short_drop(paper_sim: tuple[Simulation, np.ndarray]) -> Trajectory:
+    sim, q = paper_sim
+    v = np.zeros(sim.vehicle.nv)
+    v[2] = -0.5
+    return sim.run((q, v), 0.05, log_rate=500.0)
+
+
+def test_trajectory_npz_round_trip(short_drop: Trajectory, tmp_path: Path) -> None:
+    path = short_drop.save(tmp_path / "sub" / "drop.npz")
+    loaded = Trajectory.load(path)
+    assert loaded.meta == short_drop.meta
+    assert set(loaded._a) == set(short_drop._a)
+    for key, array in short_drop._a.items():
+        np.testing.assert_array_equal(getattr(loaded, key), array)
+        assert getattr(loaded, key).dtype == array.dtype
+    for derived in ("normal_force", "penetration", "stroke", "roll_deg", "energy_balance_error"):
+        np.testing.assert_array_equal(getattr(loaded, derived), getattr(short_drop, derived))
+    assert not loaded.q.flags.writeable
+    with pytest.raises(ParameterError) as info:
+        short_drop.save(tmp_path / "drop.txt")
+    assert info.value.field == "path"
+    with pytest.raises(ParameterError):
+        Trajectory.load(tmp_path / "missing.npz")
+
+
+def test_trajectory_csv(short_drop: Trajectory, tmp_path: Path) -> None:
+    path = short_drop.to_csv(tmp_path / "drop.csv")
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    nf, na = short_drop.normal_force.shape[1], short_drop.stroke.shape[1]
+    assert header[:4] == ["time_s", "x_m", "y_m", "z_m"]
+    assert len(header) == 6 + nf + na + 4
+    assert [h for h in header if h.startswith("normal_force_")] == [
+        f"normal_force_{i + 1}_n" for i in range(nf)
+    ]
+    rows = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+    assert rows.shape == (len(short_drop), len(header))
+    np.testing.assert_allclose(rows[:, 0], short_drop.time, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(rows[:, 3], short_drop.base_position[:, 2], rtol=1e-8)
