@@ -85,8 +85,10 @@ PRIM_WIDTH = 8
     W_AOUT,
     W_ENERGY,
     W_STAU,
+    W_VPREV,
+    W_SCRATCH,
     HEADER_SIZE,
-) = range(53)
+) = range(55)
 
 # Parameter slots (offset from R_PARAMS).
 P_CK, P_CD, P_CHC, P_MUS, P_MUM, P_VM, P_VEPS, P_AK, P_AD, P_AF0, P_AKS, P_ADS, P_VMAX = range(13)
@@ -118,6 +120,9 @@ E_DISS, E_CONTACT, E_ABSORBER, E_SERVO_WORK, E_STATUS, E_BADINDEX = range(6)
 E_WIDTH = 6
 
 STATUS_OK, STATUS_NONFINITE, STATUS_RUNAWAY = 0, 1, 2
+HUNT_CROSSLEY_LAW = 1  # uavland.contact.HUNT_CROSSLEY
+#: Gain of the low-pass filter on the friction-free slip change per step (see _contacts).
+PREDICTOR_GAIN = 0.5
 
 
 @nb.njit(cache=True, inline="always")
@@ -251,11 +256,12 @@ def integrate_freeflyer(q: NDArray[np.float64], v: NDArray[np.float64], dt: floa
     ty = uy + c1 * cy + c2 * ccy
     tz = uz + c1 * cz + c2 * ccz
     qx, qy, qz, qw = q[3], q[4], q[5], q[6]
-    rot = np.empty(9)
-    _quat_to_rot(qx, qy, qz, qw, rot)
-    q[0] += rot[0] * tx + rot[1] * ty + rot[2] * tz
-    q[1] += rot[3] * tx + rot[4] * ty + rot[5] * tz
-    q[2] += rot[6] * tx + rot[7] * ty + rot[8] * tz
+    # rotate t by the quaternion: t + 2 w (u x t) + 2 u x (u x t), u = (qx, qy, qz)
+    ax, ay, az = _cross(qx, qy, qz, tx, ty, tz)
+    bx, by, bz = _cross(qx, qy, qz, ax, ay, az)
+    q[0] += tx + 2.0 * (qw * ax + bx)
+    q[1] += ty + 2.0 * (qw * ay + by)
+    q[2] += tz + 2.0 * (qw * az + bz)
     # quaternion product q * exp(w / 2)
     ex, ey, ez, ew = half_sin * wx, half_sin * wy, half_sin * wz, cos_half
     nx = qw * ex + qx * ew + qy * ez - qz * ey
@@ -470,24 +476,70 @@ def point_jacobians(
 def contact_inverse_mass(
     jac: NDArray[np.float64], minv_upper: NDArray[np.float64], out: NDArray[np.float64]
 ) -> None:
-    """out[c] = J_c M^-1 J_c^T for each contact, reading only M^-1's upper triangle."""
+    """Delassus matrix out = J M^-1 J^T of all contacts, (3 nc, 3 nc).
+
+    ``jac`` is (nc, 3, nv); only the upper triangle of ``minv_upper`` is read (as
+    ``pin.computeMinverse`` fills it) and only the non-zero columns of each Jacobian are used.
+    """
     nc = jac.shape[0]
     nv = jac.shape[2]
-    tmp = np.empty((3, nv))
+    rows = 3 * nc
+    flat = np.empty((rows, nv))
     for c in range(nc):
         for r in range(3):
-            for k in range(nv):
-                s = 0.0
-                for m in range(nv):
-                    w = minv_upper[k, m] if k <= m else minv_upper[m, k]
-                    s += jac[c, r, m] * w
-                tmp[r, k] = s
-        for r in range(3):
-            for r2 in range(3):
-                s = 0.0
-                for k in range(nv):
-                    s += tmp[r, k] * jac[c, r2, k]
-                out[c, r, r2] = s
+            flat[3 * c + r] = jac[c, r]
+    cols = np.zeros(nv, dtype=np.bool_)
+    for i in range(rows):
+        for k in range(nv):
+            if flat[i, k] != 0.0:
+                cols[k] = True
+    used = np.flatnonzero(cols)
+    nu = used.size
+    tmp = np.empty((rows, nu))
+    for i in range(rows):
+        for a in range(nu):
+            k = used[a]
+            acc = 0.0
+            for b in range(nu):
+                m = used[b]
+                w = minv_upper[k, m] if k <= m else minv_upper[m, k]
+                acc += flat[i, m] * w
+            tmp[i, a] = acc
+    for i in range(rows):
+        for j in range(i, rows):
+            acc = 0.0
+            for a in range(nu):
+                acc += tmp[i, a] * flat[j, used[a]]
+            out[i, j] = acc
+            out[j, i] = acc
+
+
+@nb.njit(cache=True)
+def _solve_in_place(a: NDArray[np.float64], b: NDArray[np.float64], n: int) -> None:
+    """Solve a[:n, :n] x = b[:n] by Gaussian elimination with partial pivoting; x -> b."""
+    for col in range(n):
+        piv = col
+        big = abs(a[col, col])
+        for r in range(col + 1, n):
+            if abs(a[r, col]) > big:
+                big = abs(a[r, col])
+                piv = r
+        if piv != col:
+            for k in range(n):
+                a[col, k], a[piv, k] = a[piv, k], a[col, k]
+            b[col], b[piv] = b[piv], b[col]
+        d = a[col, col]
+        for r in range(col + 1, n):
+            f = a[r, col] / d
+            if f != 0.0:
+                for k in range(col, n):
+                    a[r, k] -= f * a[col, k]
+                b[r] -= f * b[col]
+    for r in range(n - 1, -1, -1):
+        acc = b[r]
+        for k in range(r + 1, n):
+            acc -= a[r, k] * b[k]
+        b[r] = acc / a[r, r]
 
 
 @nb.njit(cache=True)
@@ -577,6 +629,262 @@ def _generalized_forces(
 
 
 @nb.njit(cache=True)
+def _friction_secant(
+    speed: float,
+    fn: float,
+    gt: float,
+    dt: float,
+    mus: float,
+    mum: float,
+    vm: float,
+    veps: float,
+) -> float:
+    """Secant friction coefficient c = mu(v) F_n / v at the end-of-step slip v [N s/m].
+
+    v solves the backward-Euler balance of one footpad, v + dt g_t mu(v) F_n = |v*|, given the
+    friction-free predicted slip |v*| = ``speed``. In the viscous band (v < v_eps) this is
+    v = |v*| / (1 + dt g_t c0) with c0 = F_n (mu_s / v_eps - k1); beyond it a bisection finds
+    v on [v_eps, |v*|]. Without an effective mass (g_t = 0) it is the explicit secant at |v*|.
+    """
+    k1 = 1.5 * (mus - mum) / vm
+    c0 = fn * (mus / veps - k1)
+    if gt <= 0.0:
+        if speed > 1e-12:
+            return stribeck_scalar(speed, mus, mum, vm, veps) * fn / speed
+        return c0
+    if speed / (1.0 + dt * gt * c0) <= veps:
+        return c0
+    lo = veps
+    hi = speed
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if mid + dt * gt * fn * stribeck_scalar(mid, mus, mum, vm, veps) > speed:
+            hi = mid
+        else:
+            lo = mid
+    v = 0.5 * (lo + hi)
+    return stribeck_scalar(v, mus, mum, vm, veps) * fn / v
+
+
+@nb.njit(cache=True)
+def _contacts(
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    dt: float,
+    advance: bool,
+) -> float:
+    """Normal and friction forces of all footpads, added to the point forces.
+
+    Returns the contacts' elastic energy [J].
+
+    The normal damping is backward Euler along each footpad's normal with its own effective
+    mass. Friction is backward Euler of the secant damper F = -c v_t (c from
+    :func:`_friction_secant`, the exact backward Euler of one footpad) solved for all footpads
+    in contact together, with the tangential blocks of the Delassus
+    matrix W = J M^-1 J^T (refreshed by the simulation): (I + dt C W_tt) F = -C v*, where v*
+    is the slip the footpads would reach at the end of the step without friction, predicted
+    from the change of their velocity over the last step minus the part of it that friction
+    caused (dt W F_prev). Each force is then capped at mu_s F_n.
+    """
+    nc = ints[H_NC]
+    npt = ints[H_NPT]
+    par = ints[R_PARAMS]
+    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
+    rad = reals[ints[R_RADIUS] : ints[R_RADIUS] + nc]
+    cout = work[ints[W_COUT] : ints[W_COUT] + C_WIDTH * nc]
+    wdel = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc * nc]
+    vprev = work[ints[W_VPREV] : ints[W_VPREV] + 3 * nc]
+    ubar = work[ints[W_VPREV] + 3 * nc : ints[W_VPREV] + 6 * nc]
+    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
+    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
+    pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
+    pfd = work[ints[W_PTFD] : ints[W_PTFD] + 3 * npt]
+    ck, cd, chc = reals[par + P_CK], reals[par + P_CD], reals[par + P_CHC]
+    mus, mum, vm, veps = (
+        reals[par + P_MUS],
+        reals[par + P_MUM],
+        reals[par + P_VM],
+        reals[par + P_VEPS],
+    )
+    law = ints[H_LAW]
+    n3 = 3 * nc
+    # previous friction forces (world) and the velocity change they caused
+    sc = ints[W_SCRATCH]
+    fprev = work[sc : sc + n3]
+    for c in range(nc):
+        o = C_WIDTH * c
+        fprev[3 * c] = cout[o + C_FTX]
+        fprev[3 * c + 1] = cout[o + C_FTY]
+        fprev[3 * c + 2] = cout[o + C_FTZ]
+    e_contact = 0.0
+    # scratch (preallocated in the work array: no allocation in the step)
+    o2 = sc + n3
+    basis = work[o2 : o2 + 6 * nc].reshape((nc, 6))
+    o2 += 6 * nc
+    vstar = work[o2 : o2 + 2 * nc].reshape((nc, 2))
+    o2 += 2 * nc
+    coef = work[o2 : o2 + nc]
+    o2 += nc
+    fnorm = work[o2 : o2 + nc]
+    o2 += nc
+    activef = work[o2 : o2 + nc]
+    o2 += nc
+    n_active = 0
+    for c in range(nc):
+        i = cpt[c]
+        o = C_WIDTH * c
+        px, py, pz = ppos[3 * i], ppos[3 * i + 1], ppos[3 * i + 2]
+        vx, vy, vz = pvel[3 * i], pvel[3 * i + 1], pvel[3 * i + 2]
+        if advance:
+            dvx = vx - vprev[3 * c]
+            dvy = vy - vprev[3 * c + 1]
+            dvz = vz - vprev[3 * c + 2]
+        else:
+            dvx = 0.0
+            dvy = 0.0
+            dvz = 0.0
+        vprev[3 * c] = vx
+        vprev[3 * c + 1] = vy
+        vprev[3 * c + 2] = vz
+        h, gx, gy = _terrain(px, py, ints, reals)
+        inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+        nx, ny, nz = -gx * inv, -gy * inv, inv
+        depth = rad[c] - (pz - h) * nz
+        cout[o + C_DEPTH] = depth
+        cout[o + C_NX] = nx
+        cout[o + C_NY] = ny
+        cout[o + C_NZ] = nz
+        cout[o + C_FTX] = 0.0
+        cout[o + C_FTY] = 0.0
+        cout[o + C_FTZ] = 0.0
+        if depth <= 0.0:
+            cout[o + C_RATE] = 0.0
+            cout[o + C_FN] = 0.0
+            cout[o + C_SLIP] = 0.0
+            cout[o + C_ACTIVE] = 0.0
+            cout[o + C_GT] = 0.0
+            continue
+        vn = vx * nx + vy * ny + vz * nz
+        rate = -vn
+        r0 = 3 * c
+        gnn = 0.0
+        gtr = 0.0
+        for a in range(3):
+            gtr += wdel[(r0 + a) * n3 + r0 + a]
+        nvec = (nx, ny, nz)
+        for a in range(3):
+            for b in range(3):
+                gnn += nvec[a] * wdel[(r0 + a) * n3 + r0 + b] * nvec[b]
+        gt = 0.5 * (gtr - gnn)
+        cout[o + C_GT] = gt
+        elastic = ck * depth * math.sqrt(depth)
+        # Normal damping, backward Euler along the normal with the footpad's effective mass:
+        # c_n rate / (1 + dt c_n g_n), c_n = D (Kelvin-Voigt) or K delta^1.5 c (Hunt-Crossley).
+        cn = chc * elastic if law == HUNT_CROSSLEY_LAW else cd
+        fn = elastic + cn * rate / (1.0 + dt * cn * gnn)
+        if fn < 0.0:
+            fn = 0.0
+        e_contact += 0.4 * ck * depth * depth * math.sqrt(depth)
+        # Dissipative part: the damping term, or minus the elastic term where the clamp at
+        # zero cuts it (fast separation), so the energy budget stays exact.
+        fdamp = fn - elastic
+        cout[o + C_RATE] = rate
+        cout[o + C_FN] = fn
+        cout[o + C_ACTIVE] = 1.0
+        pf[3 * i] += fn * nx
+        pf[3 * i + 1] += fn * ny
+        pf[3 * i + 2] += fn * nz
+        pfd[3 * i] += fdamp * nx
+        pfd[3 * i + 1] += fdamp * ny
+        pfd[3 * i + 2] += fdamp * nz
+        tx, ty, tz = vx - vn * nx, vy - vn * ny, vz - vn * nz
+        cout[o + C_SLIP] = math.sqrt(tx * tx + ty * ty + tz * tz)
+        if fn <= 0.0:
+            continue
+        # tangent basis t1, t2 of the contact plane
+        if abs(nx) < 0.9:
+            ax, ay, az = 1.0, 0.0, 0.0
+        else:
+            ax, ay, az = 0.0, 1.0, 0.0
+        t1x, t1y, t1z = _cross(nx, ny, nz, ax, ay, az)
+        norm = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+        t1x, t1y, t1z = t1x / norm, t1y / norm, t1z / norm
+        t2x, t2y, t2z = _cross(nx, ny, nz, t1x, t1y, t1z)
+        basis[c, 0], basis[c, 1], basis[c, 2] = t1x, t1y, t1z
+        basis[c, 3], basis[c, 4], basis[c, 5] = t2x, t2y, t2z
+        # Predicted end-of-step velocity without friction, v + u: u is the friction-free
+        # velocity change per step, the last change dv minus what friction caused, dt W F_prev,
+        # low-pass filtered so that steady loads (gravity on a slope) are predicted exactly
+        # while the fast internal modes (ankle stops) are not fed back step by step.
+        for a in range(3):
+            acc = 0.0
+            for k in range(n3):
+                acc += wdel[(r0 + a) * n3 + k] * fprev[k]
+            dva = dvx if a == 0 else (dvy if a == 1 else dvz)
+            if advance:
+                ubar[3 * c + a] += PREDICTOR_GAIN * (dva - dt * acc - ubar[3 * c + a])
+        px_ = vx + ubar[3 * c]
+        py_ = vy + ubar[3 * c + 1]
+        pz_ = vz + ubar[3 * c + 2]
+        s1 = px_ * t1x + py_ * t1y + pz_ * t1z
+        s2 = px_ * t2x + py_ * t2y + pz_ * t2z
+        vstar[c, 0] = s1
+        vstar[c, 1] = s2
+        coef[c] = _friction_secant(math.sqrt(s1 * s1 + s2 * s2), fn, gt, dt, mus, mum, vm, veps)
+        fnorm[c] = fn
+        activef[n_active] = c
+        n_active += 1
+    if n_active == 0:
+        return e_contact
+    m = 2 * n_active
+    amat = work[o2 : o2 + m * m].reshape((m, m))
+    o2 += 4 * nc * nc
+    rhs = work[o2 : o2 + m]
+    for ia in range(n_active):
+        c = int(activef[ia])
+        for ja in range(n_active):
+            d = int(activef[ja])
+            for a in range(2):
+                for b in range(2):
+                    acc = 0.0
+                    for r in range(3):
+                        tr = basis[c, 3 * a + r]
+                        for s_ in range(3):
+                            acc += tr * wdel[(3 * c + r) * n3 + 3 * d + s_] * basis[d, 3 * b + s_]
+                    amat[2 * ia + a, 2 * ja + b] = dt * coef[c] * acc
+        amat[2 * ia, 2 * ia] += 1.0
+        amat[2 * ia + 1, 2 * ia + 1] += 1.0
+        rhs[2 * ia] = -coef[c] * vstar[c, 0]
+        rhs[2 * ia + 1] = -coef[c] * vstar[c, 1]
+    _solve_in_place(amat, rhs, m)
+    for ia in range(n_active):
+        c = int(activef[ia])
+        f1 = rhs[2 * ia]
+        f2 = rhs[2 * ia + 1]
+        mag = math.sqrt(f1 * f1 + f2 * f2)
+        cap = mus * fnorm[c]
+        if mag > cap:
+            f1 *= cap / mag
+            f2 *= cap / mag
+        fx = f1 * basis[c, 0] + f2 * basis[c, 3]
+        fy = f1 * basis[c, 1] + f2 * basis[c, 4]
+        fz = f1 * basis[c, 2] + f2 * basis[c, 5]
+        o = C_WIDTH * c
+        cout[o + C_FTX] = fx
+        cout[o + C_FTY] = fy
+        cout[o + C_FTZ] = fz
+        i = cpt[c]
+        pf[3 * i] += fx
+        pf[3 * i + 1] += fy
+        pf[3 * i + 2] += fz
+        pfd[3 * i] += fx
+        pfd[3 * i + 1] += fy
+        pfd[3 * i + 2] += fz
+    return e_contact
+
+
+@nb.njit(cache=True)
 def step_kernel(
     q: NDArray[np.float64],
     v: NDArray[np.float64],
@@ -596,7 +904,6 @@ def step_kernel(
     nv = ints[H_NV]
     nj = ints[H_NJ]
     npt = ints[H_NPT]
-    nc = ints[H_NC]
     na = ints[H_NA]
     ns = ints[H_NS]
     par = ints[R_PARAMS]
@@ -647,88 +954,7 @@ def step_kernel(
     pf[:] = 0.0
     pfd[:] = 0.0
     # ---- contacts
-    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
-    rad = reals[ints[R_RADIUS] : ints[R_RADIUS] + nc]
-    cout = work[ints[W_COUT] : ints[W_COUT] + C_WIDTH * nc]
-    ginv = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc]
-    ck, cd, chc = reals[par + P_CK], reals[par + P_CD], reals[par + P_CHC]
-    mus, mum, vm, veps = (
-        reals[par + P_MUS],
-        reals[par + P_MUM],
-        reals[par + P_VM],
-        reals[par + P_VEPS],
-    )
-    law = ints[H_LAW]
-    e_contact = 0.0
-    for c in range(nc):
-        i = cpt[c]
-        px, py, pz = ppos[3 * i], ppos[3 * i + 1], ppos[3 * i + 2]
-        vx, vy, vz = pvel[3 * i], pvel[3 * i + 1], pvel[3 * i + 2]
-        h, gx, gy = _terrain(px, py, ints, reals)
-        inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
-        nx, ny, nz = -gx * inv, -gy * inv, inv
-        depth = rad[c] - (pz - h) * nz
-        o = C_WIDTH * c
-        cout[o + C_DEPTH] = depth
-        cout[o + C_NX] = nx
-        cout[o + C_NY] = ny
-        cout[o + C_NZ] = nz
-        if depth <= 0.0:
-            cout[o + C_RATE] = 0.0
-            cout[o + C_FN] = 0.0
-            cout[o + C_FTX] = 0.0
-            cout[o + C_FTY] = 0.0
-            cout[o + C_FTZ] = 0.0
-            cout[o + C_SLIP] = 0.0
-            cout[o + C_ACTIVE] = 0.0
-            continue
-        vn = vx * nx + vy * ny + vz * nz
-        rate = -vn
-        # inverse effective mass of the footpad along the normal and in the tangent plane
-        g = ginv[9 * c : 9 * c + 9]
-        gnn = (
-            nx * (g[0] * nx + g[1] * ny + g[2] * nz)
-            + ny * (g[3] * nx + g[4] * ny + g[5] * nz)
-            + nz * (g[6] * nx + g[7] * ny + g[8] * nz)
-        )
-        gt = 0.5 * (g[0] + g[4] + g[8] - gnn)
-        cout[o + C_GT] = gt
-        elastic = ck * depth * math.sqrt(depth)
-        # The damping term, integrated implicitly (backward Euler along the normal with the
-        # footpad's effective mass): c_n rate / (1 + dt c_n g_n), c_n = D (Kelvin-Voigt) or
-        # K delta^1.5 c (Hunt-Crossley).
-        cn = chc * elastic if law == 1 else cd
-        fn = elastic + cn * rate / (1.0 + dt * cn * gnn)
-        if fn < 0.0:
-            fn = 0.0
-        e_contact += 0.4 * ck * depth * depth * math.sqrt(depth)
-        # Dissipative part: the damping term, or minus the elastic term where the clamp at
-        # zero cuts it (fast separation), so the energy budget stays exact.
-        fdamp = fn - elastic
-        tx, ty, tz = vx - vn * nx, vy - vn * ny, vz - vn * nz
-        slip = math.sqrt(tx * tx + ty * ty + tz * tz)
-        ftx = 0.0
-        fty = 0.0
-        ftz = 0.0
-        if slip > 0.0 and fn > 0.0:
-            mu = stribeck_scalar(slip, mus, mum, vm, veps)
-            coef = mu * fn / slip
-            # Backward Euler of the secant damper: F = -c v / (1 + dt c g_t); bounded by mu F_n.
-            scale = -coef / (1.0 + dt * coef * gt)
-            ftx, fty, ftz = scale * tx, scale * ty, scale * tz
-        cout[o + C_RATE] = rate
-        cout[o + C_FN] = fn
-        cout[o + C_FTX] = ftx
-        cout[o + C_FTY] = fty
-        cout[o + C_FTZ] = ftz
-        cout[o + C_SLIP] = slip
-        cout[o + C_ACTIVE] = 1.0
-        pf[3 * i] += fn * nx + ftx
-        pf[3 * i + 1] += fn * ny + fty
-        pf[3 * i + 2] += fn * nz + ftz
-        pfd[3 * i] += fdamp * nx + ftx
-        pfd[3 * i + 1] += fdamp * ny + fty
-        pfd[3 * i + 2] += fdamp * nz + ftz
+    e_contact = _contacts(ints, reals, work, dt, advance)
     energy[E_CONTACT] = e_contact
     # ---- absorbers
     aup = ints[ints[I_AUP] : ints[I_AUP] + na]

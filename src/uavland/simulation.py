@@ -374,7 +374,7 @@ class Simulation:
             pk.reals(K.R_HFY, [])
             pk.reals(K.R_HFZ, [])
         pk.reals(K.R_PARAMS, params)
-        pk.reals(K.R_GINV, np.zeros(9 * nc))
+        pk.reals(K.R_GINV, np.zeros(9 * nc * nc))
         pk.work(K.W_ROT, 9 * nj)
         pk.work(K.W_POS, 3 * nj)
         pk.work(K.W_OMEGA, 3 * nj)
@@ -389,6 +389,8 @@ class Simulation:
         pk.work(K.W_AOUT, K.A_WIDTH * na)
         pk.work(K.W_ENERGY, K.E_WIDTH)
         pk.work(K.W_STAU, ns)
+        pk.work(K.W_VPREV, 6 * nc)
+        pk.work(K.W_SCRATCH, 16 * nc + 4 * nc * nc)
         self._ints, self._reals, self._work = pk.build()
         self._contact_points = np.array(contact_pts, dtype=np.int64)
         self.n_contacts, self.n_absorbers = nc, na
@@ -399,7 +401,7 @@ class Simulation:
         self._energy = w[hi[K.W_ENERGY] : hi[K.W_ENERGY] + K.E_WIDTH]
         self._ptpos = w[hi[K.W_PTPOS] : hi[K.W_PTPOS] + 3 * npt].reshape(npt, 3)
         self._ptvel = w[hi[K.W_PTVEL] : hi[K.W_PTVEL] + 3 * npt].reshape(npt, 3)
-        self._ginv = self._reals[hi[K.R_GINV] : hi[K.R_GINV] + 9 * nc].reshape(nc, 3, 3)
+        self._ginv = self._reals[hi[K.R_GINV] : hi[K.R_GINV] + 9 * nc * nc].reshape(3 * nc, 3 * nc)
         self._jac = np.zeros((nc, 3, model.nv))
 
     # ------------------------------------------------------------------------ helpers
@@ -568,7 +570,7 @@ class Simulation:
         model, data = self.model, self.data
         tau = np.zeros(model.nv)
         a = np.zeros(model.nv)
-        self._energy[:] = 0.0
+        self._work[:] = 0.0  # no forces, energies or velocities carried over from a past run
         self._ginv[:] = 0.0
         step = K.step_kernel
         aba = pin.aba

@@ -22,11 +22,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from scipy.optimize import brentq
 
 from uavland.absorber import AbsorberParams
 from uavland.actuators import ServoParams
-from uavland.contact import ContactParams, FrictionParams, hertz_impact, stribeck_coefficient
+from uavland.contact import ContactParams, FrictionParams, hertz_impact
 from uavland.errors import (
     InitialPenetrationError,
     ParameterError,
@@ -251,37 +250,30 @@ def _incline(ball: Vehicle, angle_deg: float, dt: float, duration: float) -> tup
 def _creep_speed(angle_deg: float, dt: float, mass: float = 1.0) -> float:
     """Steady slip speed of the discrete implicit friction under the slope's pull.
 
-    The kernel's friction is F = c v / (1 + dt c g_t), c = mu(v) F_n / v, g_t = 1 / m for the
-    ball; at steady state it balances m g sin a.
+    In the viscous band the kernel's friction is the exact backward Euler of F = -c0 v with
+    c0 = F_n (mu_s / v_eps - k1), and its predictor carries the slope's steady pull, so the
+    steady creep is the continuous one, v = pull / c0, whatever dt (the argument is kept to
+    show that).
     """
+    del dt
     a = math.radians(angle_deg)
     fn, pull = mass * G * math.cos(a), mass * G * math.sin(a)
-
-    def residual(v: float) -> float:
-        c = float(stribeck_coefficient(v, STRIBECK)) * fn / v
-        return c * v / (1.0 + dt * c / mass) - pull
-
-    return float(brentq(residual, 1e-12, STRIBECK.v_m, xtol=1e-16, rtol=1e-14))
+    c0 = fn * (STRIBECK.mu_s / STRIBECK.v_eps - STRIBECK.k1)
+    creep = pull / c0
+    assert creep < STRIBECK.v_eps  # the viscous band, where this formula holds
+    return creep
 
 
 @pytest.mark.parametrize("angle_deg", [10.0, 20.0])
 def test_incline_below_stick_angle_holds(ball: Vehicle, angle_deg: float) -> None:
     # tan a < mu_s: the regularised friction lets the ball creep below v_eps. The creep speed
     # grows with dt (see test_creep_speed_is_the_discrete_steady_state), so this runs at a
-    # fine step; the default step is the xfail below.
+    # fine step; the default step is checked below.
     assert math.tan(math.radians(angle_deg)) < STRIBECK.mu_s
     t, s, _ = _incline(ball, angle_deg, 5e-5, 0.5)
     assert np.all(s <= STRIBECK.v_eps * t + INCLINE_SETTLE_ALLOWANCE_M)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the implicit friction F = -c v_n / (1 + dt c g_t) leaves out the tangential load's "
-    "own dt-increment of the slip velocity (kernel.py step_kernel, friction block): a loaded "
-    "sticking footpad creeps at f_t / c + dt g_t f_t instead of f_t / c, and once that exceeds "
-    "v_eps at dt g_t f_t mu / (mu - tan a); at the default dt a ball on a 30 deg slope (stick "
-    "angle 38.7 deg) creeps at 3.66 v_eps, 1.8 mm in 0.5 s",
-)
 def test_incline_below_stick_angle_holds_at_the_default_step(ball: Vehicle) -> None:
     t, s, _ = _incline(ball, 30.0, DEFAULT_DT, 0.5)
     assert np.all(s <= STRIBECK.v_eps * t + INCLINE_SETTLE_ALLOWANCE_M)
@@ -586,17 +578,6 @@ def test_quadruped_settles_on_its_weight(solo12_locked: Vehicle) -> None:
     assert np.all(traj.normal_force[-1] > 0.2 * weight)  # on all four feet
 
 
-FRICTION_CHATTER = (
-    "friction chatter: each footpad's implicit friction uses only its own tangential inverse "
-    "effective mass g_t (kernel.py step_kernel, 'Backward Euler of the secant damper'; "
-    "simulation.py refresh_effective_masses keeps only the diagonal blocks of J M^-1 J^T), so "
-    "footpads sharing one body each apply the force that would stop them alone; together they "
-    "overshoot (stiff-limit step map eigenvalue -3.4 for box4's yaw, -3.3 for solo's roll) and "
-    "settle into a period-2 cycle at the default dt"
-)
-
-
-@pytest.mark.xfail(strict=True, reason=FRICTION_CHATTER)
 def test_quadruped_settles_at_the_default_step(solo12_locked: Vehicle) -> None:
     traj = _drop_solo(solo12_locked, DEFAULT_DT)
     assert traj.meta["stop_reason"] == "settled"
@@ -641,7 +622,6 @@ def test_resting_footpads_do_not_chatter_at_a_fine_step(
     assert _chatter(traj) < CHATTER_FRACTION_MAX
 
 
-@pytest.mark.xfail(strict=True, reason=FRICTION_CHATTER)
 @pytest.mark.parametrize(("fixture", "scenario"), CHATTER_CASES)
 def test_resting_footpads_do_not_chatter_at_the_default_step(
     request: pytest.FixtureRequest, fixture: str, scenario: Callable[..., Trajectory]
