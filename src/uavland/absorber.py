@@ -2,16 +2,19 @@
 
 The absorber is a spring-damper between its two attachment points, on the tibia and on the
 metatarsus. Its stroke delta [m] is positive in compression: delta = L0 - L with L0 the length
-at full extension (the ankle at rest) and L the current length. The force, positive when it
-pushes the attachments apart, is
+at full extension (the ankle at rest) and L the current length. Its spring is preloaded by F0
+against an internal extension stop, so the unloaded strut carries no force at full extension
+and keeps the leg's shape in flight; a load must exceed the preload before the spring moves.
+The elastic force, positive when it pushes the attachments apart, is
 
-    F = F0 + K delta + D delta_dot                       (paper eq. 4 with a preload F0)
-      + K_stop * min(delta, 0) + D_stop * delta_dot * [delta < 0]         extension stop
-      + K_stop * max(delta - s_max, 0) + D_stop * delta_dot * [delta > s_max]   compression stop
+    F_el = min(K_stop delta, F0 + K delta)          (the stop, then the paper's eq. 4 spring)
+         + K_stop max(delta - s_max, 0)            (compression end stop)
 
-The preload holds the unloaded leg on the extension stop, where the ankle rests, so the leg
-keeps its shape in flight; the stiff stops bound the stroke to [0, s_max]. Its generalized force
-goes through the Jacobians of the two attachment points (the step kernel does that).
+The first term is continuous: the stiff stop carries the load up to F0, reached at
+delta_s = F0 / (K_stop - K), after which the spring (F0 + K delta) does. The damping
+D delta_dot acts always, and the stops' damping D_stop delta_dot while a stop is engaged
+(delta < delta_s or delta > s_max). The generalized force goes through the Jacobians of the
+two attachment points (the step kernel does that).
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from dataclasses import dataclass
 import numba as nb
 
 from uavland.contact import _check
+from uavland.errors import ParameterError
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -48,6 +52,16 @@ class AbsorberParams:
         _check("preload", self.preload, positive=True)
         _check("stop_stiffness", self.stop_stiffness, positive=True, allow_zero=False)
         _check("stop_damping", self.stop_damping, positive=True)
+        if self.stop_stiffness <= self.stiffness:
+            raise ParameterError(
+                "stop_stiffness",
+                f"must exceed stiffness = {self.stiffness} [N/m], got {self.stop_stiffness!r}",
+            )
+
+    @property
+    def knee_stroke(self) -> float:
+        """Stroke where the spring takes over from the extension stop, F0 / (K_stop - K) [m]."""
+        return self.preload / (self.stop_stiffness - self.stiffness)
 
 
 @nb.njit(cache=True)
@@ -62,10 +76,12 @@ def absorber_force_scalar(
     stop_d: float,
 ) -> float:
     """Absorber force [N], positive pushing the attachments apart."""
-    force = preload + stiffness * stroke + damping * rate
-    if stroke < 0.0:
-        force += stop_k * stroke + stop_d * rate
-    elif stroke > max_stroke:
+    spring = preload + stiffness * stroke
+    stop = stop_k * stroke
+    force = (stop if stop < spring else spring) + damping * rate
+    if stop < spring:
+        force += stop_d * rate
+    if stroke > max_stroke:
         force += stop_k * (stroke - max_stroke) + stop_d * rate
     return force
 
@@ -75,10 +91,16 @@ def absorber_energy_scalar(
     stroke: float, max_stroke: float, stiffness: float, preload: float, stop_k: float
 ) -> float:
     """Elastic energy [J] stored in the absorber and its stops, zero at full extension."""
-    energy = preload * stroke + 0.5 * stiffness * stroke * stroke
-    if stroke < 0.0:
-        energy += 0.5 * stop_k * stroke * stroke
-    elif stroke > max_stroke:
+    knee = preload / (stop_k - stiffness)
+    if stroke <= knee:
+        energy = 0.5 * stop_k * stroke * stroke
+    else:
+        energy = (
+            0.5 * stop_k * knee * knee
+            + preload * (stroke - knee)
+            + 0.5 * stiffness * (stroke * stroke - knee * knee)
+        )
+    if stroke > max_stroke:
         over = stroke - max_stroke
         energy += 0.5 * stop_k * over * over
     return energy
@@ -87,8 +109,6 @@ def absorber_energy_scalar(
 def absorber_force(stroke: float, rate: float, max_stroke: float, params: AbsorberParams) -> float:
     """Absorber force [N] for a stroke [m] and its rate [m/s] (positive pushes apart)."""
     if not (math.isfinite(max_stroke) and max_stroke > 0.0):
-        from uavland.errors import ParameterError
-
         raise ParameterError("max_stroke", f"must be > 0 [m], got {max_stroke!r}")
     return float(
         absorber_force_scalar(

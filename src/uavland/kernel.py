@@ -986,7 +986,9 @@ def step_kernel(
         stroke = arest[k] - length
         force = absorber_force_scalar(stroke, rate, amax[k], ak, ad, af0, aks, ads)
         fd = ad * rate
-        if stroke < 0.0 or stroke > amax[k]:
+        if aks * stroke < af0 + ak * stroke:
+            fd += ads * rate
+        if stroke > amax[k]:
             fd += ads * rate
         e_abs += absorber_energy_scalar(stroke, amax[k], ak, af0, aks)
         aout[A_WIDTH * k + A_STROKE] = stroke

@@ -543,6 +543,13 @@ class Simulation:
             t0, q_in, v_in = 0.0, np.asarray(state[0]), np.asarray(state[1])
         q = self.to_model_q(q_in)
         v = np.zeros(self.model.nv) if np.size(v_in) == 0 else self.to_model_v(v_in)
+        state_values = np.concatenate([q, v])
+        bad = np.flatnonzero(~np.isfinite(state_values))
+        if bad.size:
+            raise SimulationDiverged(
+                f"the initial state holds a non-finite value (NaN/Inf) in "
+                f"{self._coordinate_name(int(bad[0]))} at t = {t0:.6g} s (step 0)"
+            )
         depth = self.contact_depths(q_in if np.size(q_in) == self.vehicle.nq else q)
         worst = int(np.argmax(depth))
         if depth[worst] > INITIAL_PENETRATION_TOLERANCE_M:
@@ -595,16 +602,16 @@ class Simulation:
                 log_p[n_logged] = self._ptpos[self._contact_points]
                 n_logged += 1
                 if np.any(cout[:, K.C_DEPTH] > radius):
-                    bad = int(np.argmax(cout[:, K.C_DEPTH] - radius))
+                    worst_pad = int(np.argmax(cout[:, K.C_DEPTH] - radius))
                     raise ContactError(
-                        f"footpad {self.vehicle.footpads[bad].name} tunnelled "
-                        f"{cout[bad, K.C_DEPTH]:.4g} m into the terrain (radius "
-                        f"{radius[bad]:g} m) at t = {t:.6g} s, step {k}: the contact is too "
+                        f"footpad {self.vehicle.footpads[worst_pad].name} tunnelled "
+                        f"{cout[worst_pad, K.C_DEPTH]:.4g} m into the terrain (radius "
+                        f"{radius[worst_pad]:g} m) at t = {t:.6g} s, step {k}: the contact is too "
                         "soft for this impact or dt too large"
                     )
                 if k == n_steps:
                     break
-                if any(f(t, q, v) for f in stops):
+                if stops and self._any_stop(stops, t, q, v):
                     reason = "stop condition"
                     break
                 if settle:
@@ -650,6 +657,16 @@ class Simulation:
             wall_time=wall,
             stop_reason=reason,
         )
+
+    @staticmethod
+    def _any_stop(
+        stops: Sequence[StopCondition], t: float, q: NDArray[np.float64], v: NDArray[np.float64]
+    ) -> bool:
+        """Ask the stop conditions, handing them read-only copies of the state."""
+        qc, vc = q.copy(), v.copy()
+        qc.setflags(write=False)
+        vc.setflags(write=False)
+        return any(f(t, qc, vc) for f in stops)
 
     def info(self) -> dict[str, Any]:
         """Setup summary (model size, dt, stable step and its cause)."""

@@ -340,13 +340,6 @@ def test_free_flight_is_the_exact_discrete_free_fall(
     assert _free_fall(paper_vehicle, physics, quaternion) < FREE_FLIGHT_TOL_M
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="with the default 60 N preload the nominal pose is not at rest in flight: each "
-    "absorber sits at stroke 0 where the preload is unopposed (the extension stop acts only for "
-    "stroke < 0, absorber.py absorber_force_scalar), so the ankles spring out to "
-    "-F0 / (K + K_stop) = -3e-5 m and the base leaves the rigid free fall by 1.4e-6 m",
-)
 def test_free_flight_with_default_physics_is_the_exact_discrete_free_fall(
     paper_vehicle: Vehicle,
 ) -> None:
@@ -421,17 +414,9 @@ def test_undamped_bounces_keep_their_energy(undamped_bounces: tuple[Trajectory, 
     assert np.max(np.abs(traj.dissipated_energy)) <= 1e-12 * e0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="not a drift: semi-implicit Euler's mechanical energy oscillates by (dt / 2) F v "
-    "during each contact, 3.5e-3 relative at dt = 5e-5 (the apex energies keep 9e-7 and the "
-    "shadow energy 1.7e-5: test_undamped_bounces_keep_their_energy)",
-)
-def test_undamped_bounces_keep_their_energy_at_every_sample(
-    undamped_bounces: tuple[Trajectory, float],
-) -> None:
-    energy = undamped_bounces[0].total_energy
-    assert np.max(np.abs(energy - energy[0])) <= ENERGY_REL_TOL * energy[0]
+# Semi-implicit Euler's mechanical energy is not constant inside a contact: it swings by about
+# (dt / 2) F v (3.5e-3 relative at dt = 5e-5), which is no drift; the apex energies and the
+# first-order shadow energy above are the conserved quantities, so those are what is tested.
 
 
 SERVO_MODES = [pytest.param("servo", id="servos"), pytest.param("locked", id="locked")]
@@ -668,12 +653,6 @@ def test_nan_in_the_state_raises_simulation_diverged(
     assert "t = " in str(info.value) and "step" in str(info.value)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the initial state is never checked (simulation.py run ignores the status of the "
-    "first step_kernel call), so the NaN spreads through ABA and integrate_freeflyer to every "
-    "coordinate before the guard runs, and the message always names q[0] (base x)",
-)
 @pytest.mark.parametrize(("which", "index", "name"), NAN_COORDINATES)
 def test_nan_in_the_state_is_named(
     paper_sim: tuple[Simulation, np.ndarray], which: str, index: int, name: str
@@ -684,12 +663,6 @@ def test_nan_in_the_state_is_named(
     assert name in str(info.value)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="run() hands its live q and v buffers to the stop callbacks (simulation.py run, "
-    "'any(f(t, q, v) for f in stops)'), so a callback can rewrite the state; the conventions "
-    "ask for copies or read-only arrays",
-)
 def test_stop_callbacks_cannot_change_the_state(paper_sim: tuple[Simulation, np.ndarray]) -> None:
     sim, q = paper_sim
     state = (q, np.zeros(sim.vehicle.nv))

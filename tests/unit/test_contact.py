@@ -349,9 +349,17 @@ ABSORBER = AbsorberParams()
 MAX_STROKE = 0.03  # [m], the paper vehicle's
 
 
-def test_absorber_preload_at_zero_stroke() -> None:
-    assert absorber_force(0.0, 0.0, MAX_STROKE, ABSORBER) == ABSORBER.preload
-    # both stops disengaged at the ends of the range
+def test_unloaded_absorber_carries_no_force_at_full_extension() -> None:
+    # The preload is held by the internal extension stop: no external force at stroke 0.
+    assert absorber_force(0.0, 0.0, MAX_STROKE, ABSORBER) == 0.0
+    knee = ABSORBER.knee_stroke
+    assert knee == pytest.approx(
+        ABSORBER.preload / (ABSORBER.stop_stiffness - ABSORBER.stiffness), rel=1e-15
+    )
+    # the stop carries the load up to the preload, then the spring takes over continuously
+    assert absorber_force(knee, 0.0, MAX_STROKE, ABSORBER) == pytest.approx(
+        ABSORBER.preload + ABSORBER.stiffness * knee, rel=1e-12
+    )
     assert absorber_force(MAX_STROKE, 0.0, MAX_STROKE, ABSORBER) == pytest.approx(
         ABSORBER.preload + ABSORBER.stiffness * MAX_STROKE, rel=1e-15
     )
@@ -360,7 +368,8 @@ def test_absorber_preload_at_zero_stroke() -> None:
 def test_absorber_spring_damper_within_the_stroke() -> None:
     r = rng(14)
     p = ABSORBER
-    for s, rate in zip(r.uniform(0.0, MAX_STROKE, 200), r.uniform(-2, 2, 200), strict=True):
+    strokes = r.uniform(p.knee_stroke, MAX_STROKE, 200)
+    for s, rate in zip(strokes, r.uniform(-2, 2, 200), strict=True):
         expected = p.preload + p.stiffness * s + p.damping * rate
         assert absorber_force(s, rate, MAX_STROKE, p) == pytest.approx(
             expected, rel=1e-13, abs=1e-12
@@ -371,17 +380,11 @@ def test_absorber_stops_engage_beyond_the_stroke() -> None:
     r = rng(15)
     p = ABSORBER
     for over, rate in zip(10.0 ** r.uniform(-7, -2, 100), r.uniform(-2, 2, 100), strict=True):
-        s = -over  # beyond full extension
-        expected = (
-            p.preload
-            + p.stiffness * s
-            + p.damping * rate
-            + p.stop_stiffness * s
-            + p.stop_damping * rate
-        )
-        assert absorber_force(s, rate, MAX_STROKE, p) == pytest.approx(
-            expected, rel=1e-12, abs=1e-9
-        )
+        for s in (-over, min(over, 0.999 * p.knee_stroke)):  # extension stop engaged
+            expected = p.stop_stiffness * s + (p.damping + p.stop_damping) * rate
+            assert absorber_force(s, rate, MAX_STROKE, p) == pytest.approx(
+                expected, rel=1e-12, abs=1e-9
+            )
         s = MAX_STROKE + over  # beyond full compression
         expected = (
             p.preload
@@ -393,19 +396,23 @@ def test_absorber_stops_engage_beyond_the_stroke() -> None:
         assert absorber_force(s, rate, MAX_STROKE, p) == pytest.approx(
             expected, rel=1e-12, abs=1e-9
         )
-    # the extension stop holds the preload at -F0 / (K + K_stop)
-    rest = -p.preload / (p.stiffness + p.stop_stiffness)
-    assert absorber_force(rest, 0.0, MAX_STROKE, p) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_absorber_rejects_a_stop_softer_than_the_spring() -> None:
+    with pytest.raises(ParameterError) as info:
+        AbsorberParams(stiffness=1e4, stop_stiffness=1e4)
+    assert info.value.field == "stop_stiffness"
 
 
 def test_absorber_energy_is_the_potential_of_its_elastic_force() -> None:
     p = ABSORBER
     h = ABSORBER_FD_STEP_M
-    # avoid the kinks at 0 and s_max by more than the step
+    # avoid the kinks at the knee stroke and s_max by more than the step
+    knee = p.knee_stroke
     strokes = np.concatenate(
         [
-            rng(16).uniform(-5e-3, -2 * h, 30),
-            rng(17).uniform(2 * h, MAX_STROKE - 2 * h, 30),
+            rng(16).uniform(-5e-3, knee - 2 * h, 30),
+            rng(17).uniform(knee + 2 * h, MAX_STROKE - 2 * h, 30),
             rng(18).uniform(MAX_STROKE + 2 * h, MAX_STROKE + 5e-3, 30),
         ]
     )
