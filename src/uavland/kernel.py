@@ -87,12 +87,19 @@ PRIM_WIDTH = 8
     W_STAU,
     W_VPREV,
     W_SCRATCH,
+    I_JFLAGS,
+    H_ADVANCE,
+    R_TBASIS,
+    R_GNN,
+    R_WTT,
     HEADER_SIZE,
-) = range(55)
+) = range(60)
 
 # Parameter slots (offset from R_PARAMS).
-P_CK, P_CD, P_CHC, P_MUS, P_MUM, P_VM, P_VEPS, P_AK, P_AD, P_AF0, P_AKS, P_ADS, P_VMAX = range(13)
-N_PARAMS = 13
+P_CK, P_CD, P_CHC, P_MUS, P_MUM, P_VM, P_VEPS, P_AK, P_AD, P_AF0, P_AKS, P_ADS, P_VMAX, P_DT = (
+    range(14)
+)
+N_PARAMS = 14
 
 # Per-contact outputs (offset within a contact's row of W_COUT).
 (
@@ -116,8 +123,8 @@ A_WIDTH = 3
 # Energy slots: cumulative dissipation, contact elastic, absorber elastic, cumulative servo
 # work, cumulative external generalized work of the contact+absorber non-dissipative... (see
 # simulation), and a status code.
-E_DISS, E_CONTACT, E_ABSORBER, E_SERVO_WORK, E_STATUS, E_BADINDEX = range(6)
-E_WIDTH = 6
+E_DISS, E_CONTACT, E_ABSORBER, E_SERVO_WORK, E_STATUS, E_BADINDEX, E_MAXDEPTH = range(7)
+E_WIDTH = 7
 
 STATUS_OK, STATUS_NONFINITE, STATUS_RUNAWAY = 0, 1, 2
 HUNT_CROSSLEY_LAW = 1  # uavland.contact.HUNT_CROSSLEY
@@ -293,6 +300,7 @@ def kinematics(
     axis = reals[ints[R_AXIS] : ints[R_AXIS] + 3 * nj]
     prot = reals[ints[R_ROT] : ints[R_ROT] + 9 * nj]
     ptr = reals[ints[R_TRANS] : ints[R_TRANS] + 3 * nj]
+    jflags = ints[ints[I_JFLAGS] : ints[I_JFLAGS] + nj]
     for k in range(9):
         rot[k] = 1.0 if k % 4 == 0 else 0.0
     for k in range(3):
@@ -322,13 +330,17 @@ def kinematics(
                     tmp[3 * a] * v[iv] + tmp[3 * a + 1] * v[iv + 1] + tmp[3 * a + 2] * v[iv + 2]
                 )
             continue
-        # parent rotation times placement rotation
-        for a in range(3):
-            for b in range(3):
-                s = 0.0
-                for c in range(3):
-                    s += rot[9 * p + 3 * a + c] * prot[r9 + 3 * c + b]
-                tmp[3 * a + b] = s
+        flags = jflags[j]
+        if flags >= 4:  # identity placement rotation: tmp = R_parent
+            for k in range(9):
+                tmp[k] = rot[9 * p + k]
+        else:  # parent rotation times placement rotation
+            for a in range(3):
+                for b in range(3):
+                    s = 0.0
+                    for c in range(3):
+                        s += rot[9 * p + 3 * a + c] * prot[r9 + 3 * c + b]
+                    tmp[3 * a + b] = s
         # origin
         for a in range(3):
             s = pos[3 * p + a]
@@ -349,6 +361,23 @@ def kinematics(
         vel[r3] = vel[3 * p] + cx
         vel[r3 + 1] = vel[3 * p + 1] + cy
         vel[r3 + 2] = vel[3 * p + 2] + cz
+        code = flags % 4
+        if t == J_REVOLUTE and code < 3:
+            # rotation about a coordinate axis: mix the two other columns of tmp
+            cq = math.cos(qq)
+            s_ = math.sin(qq)
+            i0 = (code + 1) % 3
+            i1 = (code + 2) % 3
+            for a in range(3):
+                c0 = tmp[3 * a + i0]
+                c1 = tmp[3 * a + i1]
+                rot[r9 + 3 * a + code] = tmp[3 * a + code]
+                rot[r9 + 3 * a + i0] = cq * c0 + s_ * c1
+                rot[r9 + 3 * a + i1] = cq * c1 - s_ * c0
+            om[r3] = om[3 * p] + wx * qd
+            om[r3 + 1] = om[3 * p + 1] + wy * qd
+            om[r3 + 2] = om[3 * p + 2] + wz * qd
+            continue
         if t == J_REVOLUTE:
             # R = tmp * Rodrigues(axis, qq)
             cq = math.cos(qq)
@@ -667,6 +696,72 @@ def _friction_secant(
 
 
 @nb.njit(cache=True)
+def _tangent_basis(
+    nx: float, ny: float, nz: float, hx: float, hy: float, hz: float
+) -> tuple[float, float, float, float, float, float]:
+    """Orthonormal tangent vectors t1, t2 of the plane normal to n, t1 near the hint h."""
+    d = hx * nx + hy * ny + hz * nz
+    t1x, t1y, t1z = hx - d * nx, hy - d * ny, hz - d * nz
+    norm = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+    if norm < 1e-6:  # hint along the normal: any other axis
+        if abs(nx) < 0.9:
+            t1x, t1y, t1z = _cross(nx, ny, nz, 1.0, 0.0, 0.0)
+        else:
+            t1x, t1y, t1z = _cross(nx, ny, nz, 0.0, 1.0, 0.0)
+        norm = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+    t1x, t1y, t1z = t1x / norm, t1y / norm, t1z / norm
+    t2x, t2y, t2z = _cross(nx, ny, nz, t1x, t1y, t1z)
+    return t1x, t1y, t1z, t2x, t2y, t2z
+
+
+@nb.njit(cache=True)
+def tangent_delassus(
+    ints: NDArray[np.int64], reals: NDArray[np.float64], work: NDArray[np.float64]
+) -> None:
+    """Project the Delassus matrix on each footpad's normal and tangent plane.
+
+    Called by the simulation after each refresh of W = J M^-1 J^T (after :func:`kinematics`):
+    stores each footpad's tangent basis (from the terrain normal below it), the inverse
+    effective masses along the normals, and the tangential Delassus matrix W_tt (2 nc, 2 nc)
+    that the friction solve of :func:`_contacts` uses until the next refresh.
+    """
+    nc = ints[H_NC]
+    npt = ints[H_NPT]
+    n3 = 3 * nc
+    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
+    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
+    wdel = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc * nc]
+    tb = reals[ints[R_TBASIS] : ints[R_TBASIS] + 6 * nc]
+    gnn = reals[ints[R_GNN] : ints[R_GNN] + nc]
+    wtt = reals[ints[R_WTT] : ints[R_WTT] + 4 * nc * nc]
+    nrm = np.empty(3 * nc)
+    for c in range(nc):
+        i = cpt[c]
+        _, gx, gy = _terrain(ppos[3 * i], ppos[3 * i + 1], ints, reals)
+        inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+        nx, ny, nz = -gx * inv, -gy * inv, inv
+        nrm[3 * c], nrm[3 * c + 1], nrm[3 * c + 2] = nx, ny, nz
+        t = _tangent_basis(nx, ny, nz, 1.0, 0.0, 0.0)
+        for k in range(6):
+            tb[6 * c + k] = t[k]
+        acc = 0.0
+        for a in range(3):
+            for b in range(3):
+                acc += nrm[3 * c + a] * wdel[(3 * c + a) * n3 + 3 * c + b] * nrm[3 * c + b]
+        gnn[c] = acc
+    for c in range(nc):
+        for d in range(nc):
+            for a in range(2):
+                for b in range(2):
+                    acc = 0.0
+                    for r in range(3):
+                        tr = tb[6 * c + 3 * a + r]
+                        for s_ in range(3):
+                            acc += tr * wdel[(3 * c + r) * n3 + 3 * d + s_] * tb[6 * d + 3 * b + s_]
+                    wtt[(2 * c + a) * 2 * nc + 2 * d + b] = acc
+
+
+@nb.njit(cache=True)
 def _contacts(
     ints: NDArray[np.int64],
     reals: NDArray[np.float64],
@@ -678,14 +773,15 @@ def _contacts(
 
     Returns the contacts' elastic energy [J].
 
-    The normal damping is backward Euler along each footpad's normal with its own effective
-    mass. Friction is backward Euler of the secant damper F = -c v_t (c from
-    :func:`_friction_secant`, the exact backward Euler of one footpad) solved for all footpads
-    in contact together, with the tangential blocks of the Delassus
-    matrix W = J M^-1 J^T (refreshed by the simulation): (I + dt C W_tt) F = -C v*, where v*
-    is the slip the footpads would reach at the end of the step without friction, predicted
-    from the change of their velocity over the last step minus the part of it that friction
-    caused (dt W F_prev). Each force is then capped at mu_s F_n.
+    The normal damping is backward Euler along each footpad's normal with its own inverse
+    effective mass g_n. Friction is backward Euler of the secant damper F = -c v_t (c from
+    :func:`_friction_secant`, the exact backward Euler of one footpad), solved for all footpads
+    in contact together with the tangential Delassus matrix W_tt of the last refresh:
+    (C^-1 + dt W_tt) F = -v*, where v* is the slip the footpads would reach at the end of the
+    step without friction, predicted from the change of their slip over the last step minus
+    the part of it that friction caused (dt W_tt F_prev), low-pass filtered. Each force is then
+    capped at mu_s F_n. The tangent basis of the refresh is re-orthogonalised against the
+    current normal.
     """
     nc = ints[H_NC]
     npt = ints[H_NPT]
@@ -693,9 +789,13 @@ def _contacts(
     cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
     rad = reals[ints[R_RADIUS] : ints[R_RADIUS] + nc]
     cout = work[ints[W_COUT] : ints[W_COUT] + C_WIDTH * nc]
-    wdel = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc * nc]
-    vprev = work[ints[W_VPREV] : ints[W_VPREV] + 3 * nc]
-    ubar = work[ints[W_VPREV] + 3 * nc : ints[W_VPREV] + 6 * nc]
+    tb = reals[ints[R_TBASIS] : ints[R_TBASIS] + 6 * nc]
+    gnn_all = reals[ints[R_GNN] : ints[R_GNN] + nc]
+    wtt = reals[ints[R_WTT] : ints[R_WTT] + 4 * nc * nc]
+    o_prev = ints[W_VPREV]
+    vprev = work[o_prev : o_prev + 2 * nc]  # previous slip in the stored basis
+    ubar = work[o_prev + 2 * nc : o_prev + 4 * nc]  # filtered friction-free slip change
+    fprev = work[o_prev + 4 * nc : o_prev + 6 * nc]  # previous friction, stored basis
     ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
     pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
     pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
@@ -708,49 +808,32 @@ def _contacts(
         reals[par + P_VEPS],
     )
     law = ints[H_LAW]
-    n3 = 3 * nc
-    # previous friction forces (world) and the velocity change they caused
+    n2 = 2 * nc
     sc = ints[W_SCRATCH]
-    fprev = work[sc : sc + n3]
-    for c in range(nc):
-        o = C_WIDTH * c
-        fprev[3 * c] = cout[o + C_FTX]
-        fprev[3 * c + 1] = cout[o + C_FTY]
-        fprev[3 * c + 2] = cout[o + C_FTZ]
-    e_contact = 0.0
-    # scratch (preallocated in the work array: no allocation in the step)
-    o2 = sc + n3
-    basis = work[o2 : o2 + 6 * nc].reshape((nc, 6))
-    o2 += 6 * nc
-    vstar = work[o2 : o2 + 2 * nc].reshape((nc, 2))
-    o2 += 2 * nc
+    basis = work[sc : sc + 6 * nc].reshape((nc, 6))
+    o2 = sc + 6 * nc
+    vstar = work[o2 : o2 + n2]
+    o2 += n2
     coef = work[o2 : o2 + nc]
     o2 += nc
     fnorm = work[o2 : o2 + nc]
     o2 += nc
     activef = work[o2 : o2 + nc]
     o2 += nc
+    e_contact = 0.0
+    max_depth = -1e300
     n_active = 0
     for c in range(nc):
         i = cpt[c]
         o = C_WIDTH * c
         px, py, pz = ppos[3 * i], ppos[3 * i + 1], ppos[3 * i + 2]
         vx, vy, vz = pvel[3 * i], pvel[3 * i + 1], pvel[3 * i + 2]
-        if advance:
-            dvx = vx - vprev[3 * c]
-            dvy = vy - vprev[3 * c + 1]
-            dvz = vz - vprev[3 * c + 2]
-        else:
-            dvx = 0.0
-            dvy = 0.0
-            dvz = 0.0
-        vprev[3 * c] = vx
-        vprev[3 * c + 1] = vy
-        vprev[3 * c + 2] = vz
         h, gx, gy = _terrain(px, py, ints, reals)
         inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
         nx, ny, nz = -gx * inv, -gy * inv, inv
         depth = rad[c] - (pz - h) * nz
+        if depth > max_depth:
+            max_depth = depth
         cout[o + C_DEPTH] = depth
         cout[o + C_NX] = nx
         cout[o + C_NY] = ny
@@ -758,6 +841,23 @@ def _contacts(
         cout[o + C_FTX] = 0.0
         cout[o + C_FTY] = 0.0
         cout[o + C_FTZ] = 0.0
+        # slip in the stored basis, re-orthogonalised against the current normal
+        t = _tangent_basis(nx, ny, nz, tb[6 * c], tb[6 * c + 1], tb[6 * c + 2])
+        for k in range(6):
+            basis[c, k] = t[k]
+        s1 = vx * t[0] + vy * t[1] + vz * t[2]
+        s2 = vx * t[3] + vy * t[4] + vz * t[5]
+        if advance:
+            # friction-free slip change over the last step: its change minus dt W_tt F_prev
+            for a in range(2):
+                acc = 0.0
+                row = (2 * c + a) * n2
+                for k in range(n2):
+                    acc += wtt[row + k] * fprev[k]
+                change = (s1 if a == 0 else s2) - vprev[2 * c + a]
+                ubar[2 * c + a] += PREDICTOR_GAIN * (change - dt * acc - ubar[2 * c + a])
+        vprev[2 * c] = s1
+        vprev[2 * c + 1] = s2
         if depth <= 0.0:
             cout[o + C_RATE] = 0.0
             cout[o + C_FN] = 0.0
@@ -767,16 +867,8 @@ def _contacts(
             continue
         vn = vx * nx + vy * ny + vz * nz
         rate = -vn
-        r0 = 3 * c
-        gnn = 0.0
-        gtr = 0.0
-        for a in range(3):
-            gtr += wdel[(r0 + a) * n3 + r0 + a]
-        nvec = (nx, ny, nz)
-        for a in range(3):
-            for b in range(3):
-                gnn += nvec[a] * wdel[(r0 + a) * n3 + r0 + b] * nvec[b]
-        gt = 0.5 * (gtr - gnn)
+        gnn = gnn_all[c]
+        gt = 0.5 * (wtt[(2 * c) * n2 + 2 * c] + wtt[(2 * c + 1) * n2 + 2 * c + 1])
         cout[o + C_GT] = gt
         elastic = ck * depth * math.sqrt(depth)
         # Normal damping, backward Euler along the normal with the footpad's effective mass:
@@ -792,51 +884,32 @@ def _contacts(
         cout[o + C_RATE] = rate
         cout[o + C_FN] = fn
         cout[o + C_ACTIVE] = 1.0
+        cout[o + C_SLIP] = math.sqrt(s1 * s1 + s2 * s2)
         pf[3 * i] += fn * nx
         pf[3 * i + 1] += fn * ny
         pf[3 * i + 2] += fn * nz
         pfd[3 * i] += fdamp * nx
         pfd[3 * i + 1] += fdamp * ny
         pfd[3 * i + 2] += fdamp * nz
-        tx, ty, tz = vx - vn * nx, vy - vn * ny, vz - vn * nz
-        cout[o + C_SLIP] = math.sqrt(tx * tx + ty * ty + tz * tz)
         if fn <= 0.0:
             continue
-        # tangent basis t1, t2 of the contact plane
-        if abs(nx) < 0.9:
-            ax, ay, az = 1.0, 0.0, 0.0
-        else:
-            ax, ay, az = 0.0, 1.0, 0.0
-        t1x, t1y, t1z = _cross(nx, ny, nz, ax, ay, az)
-        norm = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
-        t1x, t1y, t1z = t1x / norm, t1y / norm, t1z / norm
-        t2x, t2y, t2z = _cross(nx, ny, nz, t1x, t1y, t1z)
-        basis[c, 0], basis[c, 1], basis[c, 2] = t1x, t1y, t1z
-        basis[c, 3], basis[c, 4], basis[c, 5] = t2x, t2y, t2z
-        # Predicted end-of-step velocity without friction, v + u: u is the friction-free
-        # velocity change per step, the last change dv minus what friction caused, dt W F_prev,
-        # low-pass filtered so that steady loads (gravity on a slope) are predicted exactly
-        # while the fast internal modes (ankle stops) are not fed back step by step.
-        for a in range(3):
-            acc = 0.0
-            for k in range(n3):
-                acc += wdel[(r0 + a) * n3 + k] * fprev[k]
-            dva = dvx if a == 0 else (dvy if a == 1 else dvz)
-            if advance:
-                ubar[3 * c + a] += PREDICTOR_GAIN * (dva - dt * acc - ubar[3 * c + a])
-        px_ = vx + ubar[3 * c]
-        py_ = vy + ubar[3 * c + 1]
-        pz_ = vz + ubar[3 * c + 2]
-        s1 = px_ * t1x + py_ * t1y + pz_ * t1z
-        s2 = px_ * t2x + py_ * t2y + pz_ * t2z
-        vstar[c, 0] = s1
-        vstar[c, 1] = s2
-        coef[c] = _friction_secant(math.sqrt(s1 * s1 + s2 * s2), fn, gt, dt, mus, mum, vm, veps)
-        fnorm[c] = fn
+        p1 = s1 + ubar[2 * c]
+        p2 = s2 + ubar[2 * c + 1]
+        vstar[2 * n_active] = p1
+        vstar[2 * n_active + 1] = p2
+        coef[n_active] = _friction_secant(
+            math.sqrt(p1 * p1 + p2 * p2), fn, gt, dt, mus, mum, vm, veps
+        )
+        fnorm[n_active] = fn
         activef[n_active] = c
         n_active += 1
+    for k in range(n2):
+        fprev[k] = 0.0
+    energy = work[ints[W_ENERGY] : ints[W_ENERGY] + E_WIDTH]
+    energy[E_MAXDEPTH] = max_depth
     if n_active == 0:
         return e_contact
+    # (C^-1 + dt W_tt) F = -v*, over the footpads in contact (symmetric positive definite)
     m = 2 * n_active
     amat = work[o2 : o2 + m * m].reshape((m, m))
     o2 += 4 * nc * nc
@@ -846,27 +919,26 @@ def _contacts(
         for ja in range(n_active):
             d = int(activef[ja])
             for a in range(2):
-                for b in range(2):
-                    acc = 0.0
-                    for r in range(3):
-                        tr = basis[c, 3 * a + r]
-                        for s_ in range(3):
-                            acc += tr * wdel[(3 * c + r) * n3 + 3 * d + s_] * basis[d, 3 * b + s_]
-                    amat[2 * ia + a, 2 * ja + b] = dt * coef[c] * acc
-        amat[2 * ia, 2 * ia] += 1.0
-        amat[2 * ia + 1, 2 * ia + 1] += 1.0
-        rhs[2 * ia] = -coef[c] * vstar[c, 0]
-        rhs[2 * ia + 1] = -coef[c] * vstar[c, 1]
+                row = (2 * c + a) * n2 + 2 * d
+                amat[2 * ia + a, 2 * ja] = dt * wtt[row]
+                amat[2 * ia + a, 2 * ja + 1] = dt * wtt[row + 1]
+        inv_c = 1.0 / coef[ia]
+        amat[2 * ia, 2 * ia] += inv_c
+        amat[2 * ia + 1, 2 * ia + 1] += inv_c
+        rhs[2 * ia] = -vstar[2 * ia]
+        rhs[2 * ia + 1] = -vstar[2 * ia + 1]
     _solve_in_place(amat, rhs, m)
     for ia in range(n_active):
         c = int(activef[ia])
         f1 = rhs[2 * ia]
         f2 = rhs[2 * ia + 1]
         mag = math.sqrt(f1 * f1 + f2 * f2)
-        cap = mus * fnorm[c]
+        cap = mus * fnorm[ia]
         if mag > cap:
             f1 *= cap / mag
             f2 *= cap / mag
+        fprev[2 * c] = f1
+        fprev[2 * c + 1] = f2
         fx = f1 * basis[c, 0] + f2 * basis[c, 3]
         fy = f1 * basis[c, 1] + f2 * basis[c, 4]
         fz = f1 * basis[c, 2] + f2 * basis[c, 5]
@@ -882,6 +954,35 @@ def _contacts(
         pfd[3 * i + 1] += fy
         pfd[3 * i + 2] += fz
     return e_contact
+
+
+@nb.njit(cache=True)
+def step_packed(
+    state: NDArray[np.float64],
+    a: NDArray[np.float64],
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+) -> int:
+    """:func:`step_kernel` with q, v, tau packed in one array and dt, advance in the tables.
+
+    ``state`` is q (nq), v (nv) and tau (nv) back to back; dt is the parameter slot P_DT and
+    the advance flag is ``ints[H_ADVANCE]``. Five arguments cross into numba instead of nine,
+    which is most of the call's cost.
+    """
+    nq = ints[H_NQ]
+    nv = ints[H_NV]
+    return step_kernel(
+        state[:nq],
+        state[nq : nq + nv],
+        a,
+        state[nq + nv : nq + 2 * nv],
+        ints,
+        reals,
+        work,
+        reals[ints[R_PARAMS] + P_DT],
+        ints[H_ADVANCE] != 0,
+    )
 
 
 @nb.njit(cache=True)

@@ -11,7 +11,7 @@ The stiff linear dampers are integrated implicitly so that large steps stay clea
 * the servos' derivative gain Kd enters the joint armature as dt Kd, so ABA solves
   (M + dt Kd) a = tau - C - Kd v: exactly backward Euler of the damping torque;
 * friction is integrated as a backward-Euler secant damper on each footpad with its tangential
-  inverse effective mass g_t = t^T (J M^-1 J^T) t, refreshed every 2 ms near contact from
+  inverse effective mass g_t = t^T (J M^-1 J^T) t, refreshed every 4 ms near contact from
   ``pin.computeMinverse``: ``F = -c v / (1 + dt c g_t)`` with ``c = mu(|v|) F_n / |v|``, which never
   exceeds mu_s F_n, tends to the explicit law when dt c g_t << 1, and stops a sticking footpad
   in one step instead of making it chatter.
@@ -53,11 +53,12 @@ from uavland.vehicle.model import Vehicle
 #: A footpad may start this far inside the terrain [m] (round-off of a placement on the surface).
 INITIAL_PENETRATION_TOLERANCE_M = 1e-7
 #: Refresh period of the contact effective masses near contact [s]: the configuration barely
-#: changes in 2 ms, and a refresh costs about one ABA call.
-EFFECTIVE_MASS_REFRESH_S = 2e-3
+#: changes in 4 ms (the implicit friction needs the right order, not the digits), and a refresh
+#: costs about two ABA calls.
+EFFECTIVE_MASS_REFRESH_S = 4e-3
 #: Effective masses are refreshed while a footpad is within this of the terrain [m]: farther
-#: than a footpad travels in one refresh period at 20 m/s.
-CONTACT_PROXIMITY_M = 0.05
+#: than a footpad travels in one refresh period at 25 m/s.
+CONTACT_PROXIMITY_M = 0.1
 #: Safety factor on the explicit stability limit 2 / omega for the stable-step estimate.
 STABLE_STEP_SAFETY = 0.5
 
@@ -333,6 +334,7 @@ class Simulation:
             a.stop_damping,
         )
         params[K.P_VMAX] = ph.max_speed
+        params[K.P_DT] = self.dt
         ns = len(self.servo_idx)
         nc = len(contact_pts)
         na = len(abs_up)
@@ -346,6 +348,16 @@ class Simulation:
         pk.ints(K.I_JTYPE, jtype)
         pk.ints(K.I_IDXQ, idxq)
         pk.ints(K.I_IDXV, idxv)
+        # Per joint: 0/1/2 for a revolute/prismatic axis along +x/+y/+z (3 otherwise), plus 4
+        # when the placement rotation is the identity (the kernel's fast paths).
+        jflags = np.zeros(nj, dtype=np.int64)
+        for j in range(1, nj):
+            code = 3
+            for k in range(3):
+                if np.array_equal(axis[j], np.eye(3)[k]):
+                    code = k
+            jflags[j] = code + (4 if np.array_equal(prot[j], np.eye(3).ravel()) else 0)
+        pk.ints(K.I_JFLAGS, jflags)
         pk.ints(K.I_PTJOINT, [p[0] for p in points])
         pk.ints(K.I_CPT, contact_pts)
         pk.ints(K.I_AUP, abs_up)
@@ -375,6 +387,10 @@ class Simulation:
             pk.reals(K.R_HFZ, [])
         pk.reals(K.R_PARAMS, params)
         pk.reals(K.R_GINV, np.zeros(9 * nc * nc))
+        basis0 = np.tile([1.0, 0.0, 0.0, 0.0, 1.0, 0.0], nc)  # replaced at the first refresh
+        pk.reals(K.R_TBASIS, basis0)
+        pk.reals(K.R_GNN, np.zeros(nc))
+        pk.reals(K.R_WTT, np.zeros(4 * nc * nc))
         pk.work(K.W_ROT, 9 * nj)
         pk.work(K.W_POS, 3 * nj)
         pk.work(K.W_OMEGA, 3 * nj)
@@ -390,7 +406,7 @@ class Simulation:
         pk.work(K.W_ENERGY, K.E_WIDTH)
         pk.work(K.W_STAU, ns)
         pk.work(K.W_VPREV, 6 * nc)
-        pk.work(K.W_SCRATCH, 16 * nc + 4 * nc * nc)
+        pk.work(K.W_SCRATCH, 14 * nc + 4 * nc * nc)
         self._ints, self._reals, self._work = pk.build()
         self._contact_points = np.array(contact_pts, dtype=np.int64)
         self.n_contacts, self.n_absorbers = nc, na
@@ -453,6 +469,7 @@ class Simulation:
         minv = pin.computeMinverse(self.model, self.data, q)  # upper triangle filled
         K.point_jacobians(self._ints, self._reals, self._work, self._contact_points, self._jac)
         K.contact_inverse_mass(self._jac, minv, self._ginv)
+        K.tangent_delassus(self._ints, self._reals, self._work)
 
     def estimate_stable_step(self, q: ArrayLike | None = None) -> float:
         """Estimated largest stable explicit step [s] from the stiffest element.
@@ -490,8 +507,15 @@ class Simulation:
             limits["absorber end stop"] = 2.0 / math.sqrt(k_stop * g_abs)
         cause = min(limits, key=lambda k: limits[k])
         self._stable_step_cause = cause
-        self._ginv[:] = 0.0
+        self._clear_effective_masses()
         return STABLE_STEP_SAFETY * limits[cause]
+
+    def _clear_effective_masses(self) -> None:
+        hi = self._ints
+        nc = self.n_contacts
+        self._ginv[:] = 0.0
+        self._reals[hi[K.R_GNN] : hi[K.R_GNN] + nc] = 0.0
+        self._reals[hi[K.R_WTT] : hi[K.R_WTT] + 4 * nc * nc] = 0.0
 
     def contact_depths(self, q: ArrayLike) -> NDArray[np.float64]:
         """Penetration depth of each footpad at configuration q [m] (negative: clearance)."""
@@ -575,21 +599,31 @@ class Simulation:
         )
         ints, reals, work = self._ints, self._reals, self._work
         model, data = self.model, self.data
-        tau = np.zeros(model.nv)
+        # q, v and tau live back to back in one buffer: Pinocchio takes the views, the kernel
+        # takes the buffer (one argument instead of three).
+        nq_, nv_ = model.nq, model.nv
+        packed = np.zeros(nq_ + 2 * nv_)
+        packed[:nq_] = q
+        packed[nq_ : nq_ + nv_] = v
+        q = packed[:nq_]
+        v = packed[nq_ : nq_ + nv_]
+        tau = packed[nq_ + nv_ :]
         a = np.zeros(model.nv)
         self._work[:] = 0.0  # no forces, energies or velocities carried over from a past run
-        self._ginv[:] = 0.0
-        step = K.step_kernel
+        self._clear_effective_masses()
+        step = K.step_packed
         aba = pin.aba
         cout = self._cout
         radius = np.array([f.radius for f in self.vehicle.footpads])
-        status = step(q, v, a, tau, ints, reals, work, dt, False)
+        ints[K.H_ADVANCE] = 0
+        status = step(packed, a, ints, reals, work)
+        ints[K.H_ADVANCE] = 1
         n_logged = 0
         reason = "duration"
         calm_since: float | None = None
         wall = time.perf_counter()
         k = 0
-        in_contact = False
+        energy = self._energy
         while True:
             if k % log_every == 0 or k == n_steps:
                 t = t0 + k * dt
@@ -622,13 +656,10 @@ class Simulation:
                             break
                     else:
                         calm_since = None
-            if k % refresh_every == 0:
-                active = bool(np.any(cout[:, K.C_DEPTH] > -CONTACT_PROXIMITY_M))
-                if active:
-                    self.refresh_effective_masses(q)
-                in_contact = active
+            if k % refresh_every == 0 and energy[K.E_MAXDEPTH] > -CONTACT_PROXIMITY_M:
+                self.refresh_effective_masses(q)
             a = aba(model, data, q, v, tau)
-            status = step(q, v, a, tau, ints, reals, work, dt, True)
+            status = step(packed, a, ints, reals, work)
             k += 1
             if status != K.STATUS_OK:
                 index = int(self._energy[K.E_BADINDEX])
@@ -641,7 +672,6 @@ class Simulation:
                     f"simulation diverged at t = {t0 + k * dt:.6g} s (step {k}, dt = {dt:g} s): "
                     f"{what} in {self._coordinate_name(index)}"
                 )
-        del in_contact
         wall = time.perf_counter() - wall
         s = slice(0, n_logged)
         return Trajectory.from_simulation(
