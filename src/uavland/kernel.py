@@ -115,8 +115,11 @@ N_PARAMS = 14
     C_NY,
     C_NZ,
     C_GT,
-) = range(12)
-C_WIDTH = 12
+    C_FNAPP,
+) = range(13)
+C_WIDTH = 13
+# C_FN is the normal law at the state (K delta^1.5 + D delta_dot, clamped), the observable the
+# paper plots; C_FNAPP is the force the step applies (its damping term integrated implicitly).
 # Per-absorber outputs.
 A_STROKE, A_RATE, A_FORCE = range(3)
 A_WIDTH = 3
@@ -861,6 +864,7 @@ def _contacts(
         if depth <= 0.0:
             cout[o + C_RATE] = 0.0
             cout[o + C_FN] = 0.0
+            cout[o + C_FNAPP] = 0.0
             cout[o + C_SLIP] = 0.0
             cout[o + C_ACTIVE] = 0.0
             cout[o + C_GT] = 0.0
@@ -877,12 +881,14 @@ def _contacts(
         fn = elastic + cn * rate / (1.0 + dt * cn * gnn)
         if fn < 0.0:
             fn = 0.0
+        law_fn = elastic + cn * rate
+        cout[o + C_FNAPP] = fn
         e_contact += 0.4 * ck * depth * depth * math.sqrt(depth)
         # Dissipative part: the damping term, or minus the elastic term where the clamp at
         # zero cuts it (fast separation), so the energy budget stays exact.
         fdamp = fn - elastic
         cout[o + C_RATE] = rate
-        cout[o + C_FN] = fn
+        cout[o + C_FN] = law_fn if law_fn > 0.0 else 0.0
         cout[o + C_ACTIVE] = 1.0
         cout[o + C_SLIP] = math.sqrt(s1 * s1 + s2 * s2)
         pf[3 * i] += fn * nx

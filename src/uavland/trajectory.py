@@ -171,8 +171,19 @@ class Trajectory:
 
     @property
     def normal_force(self) -> NDArray[np.float64]:
-        """Normal force per footpad [N], (n, n_footpads)."""
+        """Normal force per footpad [N], (n, n_footpads): the contact law at the state.
+
+        This is K delta^1.5 + D delta_dot (or Hunt-Crossley's), clamped at zero, evaluated at
+        each logged state, the quantity the paper plots. The step applies its damping term
+        implicitly (:attr:`applied_normal_force`), which differs only while the rate changes
+        within a step (at touchdown).
+        """
         return _ro(self._a["contact"][:, :, K.C_FN].copy())
+
+    @property
+    def applied_normal_force(self) -> NDArray[np.float64]:
+        """Normal force per footpad that the integrator applied over the step [N]."""
+        return _ro(self._a["contact"][:, :, K.C_FNAPP].copy())
 
     @property
     def friction_force(self) -> NDArray[np.float64]:
@@ -186,8 +197,8 @@ class Trajectory:
 
     @property
     def contact_force(self) -> NDArray[np.float64]:
-        """Total contact force (normal + friction) per footpad, world [N], (n, n_f, 3)."""
-        return _ro(self.normal_force[..., None] * self.contact_normal + self.friction_force)
+        """Applied contact force (normal + friction) per footpad, world [N], (n, n_f, 3)."""
+        return _ro(self.applied_normal_force[..., None] * self.contact_normal + self.friction_force)
 
     @property
     def slip_speed(self) -> NDArray[np.float64]:

@@ -214,9 +214,11 @@ def test_step_kernel_assembles_contact_absorber_and_servo_forces(paper_vehicle: 
         np.add.at(expected, sv, _work_block(sim, K.W_STAU, ns))
         scale = float(np.max(np.abs(expected)))
         np.testing.assert_allclose(tau, expected, rtol=0, atol=GENERALIZED_FORCE_REL_TOL * scale)
-        # the footpad points carry exactly the logged normal + friction forces
+        # the footpad points carry exactly the applied normal + friction forces
         c = sim._cout
-        contact_force = c[:, K.C_FN, None] * c[:, K.C_NX : K.C_NZ + 1] + c[:, K.C_FTX : K.C_FTZ + 1]
+        contact_force = (
+            c[:, K.C_FNAPP, None] * c[:, K.C_NX : K.C_NZ + 1] + c[:, K.C_FTX : K.C_FTZ + 1]
+        )
         np.testing.assert_array_equal(pf[:nc], contact_force)
         # and the absorber points equal and opposite forces along each absorber
         for k in range(len(vehicle.absorbers)):
