@@ -2,7 +2,7 @@
 
 The production semi-implicit Euler lives in the step kernel (:mod:`uavland.kernel`).
 
-:func:`rk4_reference` integrates the *continuous* dynamics of a :class:`~uavland.simulation.Simulation`'s vehicle
+:func:`rk4_reference` integrates the *continuous* dynamics of a simulation's vehicle
 (its force laws evaluated explicitly, no armature, no implicit damping) with the classical
 fourth-order Runge-Kutta scheme on the configuration's Lie group: each stage moves the
 configuration with ``pin.integrate`` from the step's start, and the step combines the four
