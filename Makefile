@@ -24,8 +24,10 @@ demo: install
 	$(VENV)/bin/uavland info
 	$(VENV)/bin/uavland adapt --terrain step:0.05
 	$(VENV)/bin/uavland adapt --terrain slope:10
-	$(PY) examples/drop_step.py --terrain step:0.05
-	$(PY) examples/drop_step.py --terrain slope:10
+	mkdir -p out
+	$(VENV)/bin/uavland drop --terrain step:0.05 --duration 1.0 --plot out/drop_step.png --save out/drop_step.npz
+	$(VENV)/bin/uavland drop --terrain slope:10 --duration 1.0 --plot out/drop_slope.png --json > out/drop_slope.json
+	@tail -n 1 out/drop_slope.json
 
 lint: install
 	$(VENV)/bin/ruff check $(LINTED)

@@ -5,10 +5,15 @@ The public API is re-exported here::
     import uavland as ul
     vehicle = ul.Vehicle.paper()
     adaptation = ul.adapt(vehicle, ul.Step(step_height=0.05))
+    result = ul.drop_test(vehicle, ul.Step(step_height=0.05), vz=1.5)
+    result.metrics["peak_normal_force_n"]
 """
 
 from uavland._version import __version__
+from uavland.absorber import AbsorberParams
+from uavland.actuators import ServoParams
 from uavland.axes import from_paper_axes, paper_roll, to_paper_axes
+from uavland.contact import ContactParams, FrictionParams
 from uavland.errors import (
     AdaptationError,
     KinematicsError,
@@ -19,10 +24,29 @@ from uavland.errors import (
     UavlandError,
 )
 from uavland.gear import Adaptation, adapt, footpad_clearances, rest_on_terrain
+from uavland.physics import Physics
+from uavland.scenarios import LandingResult, drop_test, land, landing_case
+from uavland.simulation import Simulation, State
+from uavland.stability import stability_distance, stability_history
 from uavland.terrain import Compound, Flat, Heightfield, Slope, Step, Terrain, parse_terrain
+from uavland.trajectory import Trajectory
 from uavland.vehicle import LegGeometry, Vehicle, VehicleParams, save_urdf, write_urdf
 
 __all__ = [
+    "AbsorberParams",
+    "ContactParams",
+    "FrictionParams",
+    "LandingResult",
+    "Physics",
+    "ServoParams",
+    "Simulation",
+    "State",
+    "Trajectory",
+    "drop_test",
+    "land",
+    "landing_case",
+    "stability_distance",
+    "stability_history",
     "Adaptation",
     "AdaptationError",
     "Compound",

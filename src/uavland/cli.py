@@ -115,6 +115,63 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_drop(args: argparse.Namespace) -> int:
+    from uavland.scenarios import drop_test
+    from uavland.terrain import parse_terrain
+
+    for name, value, lo in (("--duration", args.duration, 0.0), ("--dt", args.dt, 0.0)):
+        if not (math.isfinite(value) and value > lo):
+            raise ParameterError(name, f"must be > 0 [s], got {value!r}")
+    if not (math.isfinite(args.vz) and args.vz >= 0.0):
+        raise ParameterError("--vz", f"must be a descent speed >= 0 [m/s], got {args.vz!r}")
+    terrain = parse_terrain(args.terrain)
+    result = drop_test(
+        None,
+        terrain,
+        vz=args.vz,
+        vy=args.vy,
+        gear=args.gear,
+        duration=args.duration,
+        dt=args.dt,
+        start=args.start,
+        log_rate=args.log_rate,
+    )
+    if args.save:
+        result.trajectory.save(args.save)
+    if args.plot:
+        from uavland.viz.plots import plot_drop
+
+        plot_drop(result, args.plot)
+    m = result.metrics
+    payload = {**result.settings, **m}
+    if args.json:
+        _emit_json(payload)
+        return EXIT_OK
+    print(
+        f"{args.gear} gear, {terrain.describe()}, descent {args.vz} m/s, horizontal "
+        f"{args.vy} m/s, start: {args.start}"
+    )
+    td = m["touchdown_time_s"]
+    print(f"  touchdown at {td:.3f} s" if td is not None else "  no touchdown")
+    for i, (f, t) in enumerate(
+        zip(m["peak_normal_force_n"], m["peak_normal_force_time_s"], strict=True)
+    ):
+        print(f"  leg {i + 1}: peak normal force {f:8.1f} N at {t:.3f} s")
+    print(f"  lowest vertical velocity (paper sign) {m['min_vertical_velocity_mps']:+.3f} m/s")
+    print(
+        f"  steady roll {m['steady_roll_deg']:+.3f} deg, strokes "
+        f"{[round(x, 4) for x in m['steady_stroke_m']]} m"
+    )
+    print(f"  steady total normal force {m['steady_total_normal_force_n']:.1f} N")
+    verdict = f"OVERTURNED at {m['overturn_time_s']:.3f} s" if m["overturned"] else "stable"
+    print(f"  {verdict}; minimum stability distance {m['min_stability_distance_m']:+.4f} m")
+    print(
+        f"  {m['steps']} steps in {m['wall_time_s']:.2f} s; energy balance error "
+        f"{m['energy_balance_error_j']:.3g} J"
+    )
+    return EXIT_OK
+
+
 def _pair(name: str, text: str) -> tuple[float, float]:
     try:
         values = tuple(float(v) for v in text.split(","))
@@ -152,6 +209,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--at", default="0,0", help="touchdown point X,Y of the body origin [m]")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_adapt)
+    p = sub.add_parser("drop", help="drop test / landing of the paper's UAV (section 3.2)")
+    p.add_argument("--terrain", default="step:0.05", help="flat | step:H | slope:DEG | ...")
+    p.add_argument("--vz", type=float, default=1.5, help="descent speed at touchdown [m/s]")
+    p.add_argument("--vy", type=float, default=0.0, help="horizontal speed along +y [m/s]")
+    p.add_argument("--gear", choices=("adaptive", "conventional"), default="adaptive")
+    p.add_argument("--duration", type=float, default=2.0, help="simulated time [s]")
+    p.add_argument("--dt", type=float, default=2e-4, help="time step [s]")
+    p.add_argument(
+        "--start",
+        choices=("drop", "touchdown"),
+        default="drop",
+        help="free fall from h = vz^2/(2g), or footpads on the surface",
+    )
+    p.add_argument("--log-rate", type=float, default=1000.0, help="logging rate [Hz]")
+    p.add_argument("--save", type=Path, help="save the trajectory (.npz)")
+    p.add_argument("--plot", type=Path, help="save Figure 7-style curves (.png, .pdf)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_drop)
     return parser
 
 

@@ -205,3 +205,45 @@ def test_version(capsys: pytest.CaptureFixture[str]) -> None:
         main(["--version"])
     assert info.value.code == 0
     assert __version__ in capsys.readouterr().out
+
+
+# ------------------------------------------------------------------------------------------
+# drop
+DROP_KEYS = {
+    "overturned",
+    "overturn_time_s",
+    "touchdown_time_s",
+    "peak_normal_force_n",
+    "peak_normal_force_time_s",
+    "min_vertical_velocity_mps",
+    "steady_roll_deg",
+    "steady_stroke_m",
+    "steady_total_normal_force_n",
+    "min_stability_distance_m",
+    "energy_balance_error_j",
+    "steps",
+    "wall_time_s",
+}
+
+
+def test_drop_json_holds_the_contract(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    plot = tmp_path / "fig7.png"
+    save = tmp_path / "run.npz"
+    argv = ["drop", "--terrain", "step:0.05", "--duration", "0.3", "--json"]
+    assert main([*argv, "--plot", str(plot), "--save", str(save)]) == EXIT_OK
+    payload = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert DROP_KEYS <= set(payload)
+    assert len(payload["peak_normal_force_n"]) == 4
+    assert payload["overturned"] is False and payload["overturn_time_s"] is None
+    assert plot.stat().st_size > 10_000 and save.is_file()
+
+
+@pytest.mark.parametrize(
+    ("option", "value"), [("--vz", "-1"), ("--dt", "0"), ("--duration", "nan"), ("--terrain", "x")]
+)
+def test_drop_rejects_bad_input(
+    capsys: pytest.CaptureFixture[str], option: str, value: str
+) -> None:
+    assert main(["drop", option, value]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and ("error" in err)

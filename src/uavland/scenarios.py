@@ -1,0 +1,327 @@
+"""The paper's experiments as scenarios: drop tests (section 3.2) and landing cases (4.2).
+
+A landing is an initial state, a terrain, a gear and stop conditions:
+
+* the **adaptive** gear is adapted to the terrain at the touchdown point first (section 3.1),
+  so that its four footpads touch at once; the **conventional** gear (rigid fulcrums) is
+  simply lowered until its first footpad touches;
+* ``start="drop"`` (section 3.2's drop test): the vehicle free-falls from h = v^2 / (2 g)
+  above its touchdown pose, travelling at the horizontal speed, and reaches the terrain at
+  the descent speed after t = v / g (0.153 s at 1.5 m/s);
+* ``start="touchdown"``: the footpads start on the surface with the descent and horizontal
+  speeds. This is what the paper's stability boundary needs (section 4.3): its initial
+  vertical velocity of 1.5 m/s is the touchdown speed, and it excludes the region where the
+  vehicle "is not in direct contact with the landing surface at the beginning of the
+  simulation", which only makes sense for a start at touchdown. (On a slope, a fast
+  down-slope speed makes the ground fall away faster than the vehicle descends,
+  ``|vy| tan(alpha) > vz``, and the first real touchdown comes later and faster: the paper's red
+  region of Figure 10b. Its edge at 8.5 deg is vz / tan 8.5 deg = 10.04 m/s, the paper's most
+  negative boundary value, -10.037 m/s.)
+
+Speeds follow the paper: ``vz`` is the descent speed (positive down), ``vy`` the horizontal
+speed along +Y_b (uavland's +y, towards the rising side of a slope).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from uavland.errors import ParameterError
+from uavland.gear import adapt, rest_on_terrain
+from uavland.physics import Physics
+from uavland.simulation import Simulation, State
+from uavland.stability import StabilityHistory, stability_history
+from uavland.terrain import Terrain
+from uavland.trajectory import Trajectory
+from uavland.vehicle.model import Vehicle
+
+Start = Literal["drop", "touchdown"]
+GearName = Literal["adaptive", "conventional"]
+
+#: The roll has settled once it stays within this of its final value [deg]: a tenth of the
+#: paper's smallest reported steady-roll difference between its two tools (0.01 deg is below
+#: what a plot shows; 0.5 deg is what it shows).
+ROLL_SETTLE_BAND_DEG = 0.5
+#: Steady values are averaged over the last part of the run [s].
+STEADY_WINDOW_S = 0.2
+#: Gravity used for the drop height and time [m/s^2] when the physics does not say.
+G = 9.81
+
+
+@dataclass(frozen=True, slots=True)
+class LandingResult:
+    """The outcome of one landing.
+
+    Attributes:
+        vehicle: The vehicle that landed (the conventional one for ``gear="conventional"``).
+        terrain: The terrain.
+        trajectory: The logged trajectory.
+        stability: The stability distance along it.
+        metrics: The figures of ``uavland drop --json`` (see :func:`landing_metrics`).
+        settings: The scenario's inputs (speeds, start, gear, dt, duration).
+    """
+
+    vehicle: Vehicle
+    terrain: Terrain
+    trajectory: Trajectory
+    stability: StabilityHistory
+    metrics: dict[str, Any]
+    settings: dict[str, Any] = field(default_factory=dict)
+
+
+def _vehicle_for(vehicle: Vehicle | None, gear: GearName) -> Vehicle:
+    if gear not in ("adaptive", "conventional"):
+        raise ParameterError("gear", f"must be 'adaptive' or 'conventional', got {gear!r}")
+    if vehicle is None:
+        return Vehicle.paper(gear=gear)
+    if gear == "conventional" and vehicle.gear == "adaptive":
+        if vehicle.params is None:
+            raise ParameterError("gear", "a conventional gear needs the vehicle's parameters")
+        return Vehicle.conventional(vehicle.params)
+    if gear == "adaptive" and vehicle.gear == "conventional":
+        raise ParameterError(
+            "gear", "'adaptive' was asked for a conventional vehicle; pass Vehicle.paper()"
+        )
+    return vehicle
+
+
+def touchdown_state(
+    vehicle: Vehicle,
+    terrain: Terrain,
+    *,
+    vz: float = 1.5,
+    vy: float = 0.0,
+    start: Start = "drop",
+    touchdown_xy: tuple[float, float] = (0.0, 0.0),
+    gravity: float = G,
+) -> tuple[State, NDArray[np.float64] | None]:
+    """Initial state of a landing and the motor targets (None for a gear without motors).
+
+    Args:
+        vehicle: Any vehicle; the adaptive one is adapted to the terrain at the touchdown point.
+        terrain: The terrain.
+        vz: Descent speed at touchdown [m/s] (the paper's V_Z, positive down), >= 0.
+        vy: Horizontal speed along +y [m/s] (the paper's V_Y).
+        start: ``"drop"`` (free fall from h = vz^2 / (2 g)) or ``"touchdown"``.
+        touchdown_xy: World (x, y) of the body origin at touchdown [m].
+        gravity: g [m/s^2], for the drop height and time.
+    """
+    if not (math.isfinite(vz) and vz >= 0.0):
+        raise ParameterError("vz", f"must be a descent speed >= 0 [m/s], got {vz!r}")
+    if not math.isfinite(vy):
+        raise ParameterError("vy", f"must be finite [m/s], got {vy!r}")
+    if start not in ("drop", "touchdown"):
+        raise ParameterError("start", f"must be 'drop' or 'touchdown', got {start!r}")
+    targets = None
+    if vehicle.legs and vehicle.params is not None:
+        adaptation = adapt(vehicle, terrain, touchdown_xy)
+        q = adaptation.configuration(vehicle)
+        targets = adaptation.motor_targets(vehicle)
+    else:
+        q = rest_on_terrain(vehicle, terrain, touchdown_xy)
+    v = np.zeros(vehicle.nv)
+    # The base is level, so its local frame is the world's: v[0:3] is the world velocity.
+    v[1] = vy
+    if start == "touchdown":
+        v[2] = -vz
+    else:
+        fall = vz / gravity if gravity > 0.0 else 0.0
+        q[1] -= vy * fall
+        q[2] += 0.5 * gravity * fall * fall
+    return State(0.0, q, v), targets
+
+
+def landing_metrics(
+    trajectory: Trajectory, stability: StabilityHistory, wall_time: float | None = None
+) -> dict[str, Any]:
+    """The figures of a landing (the ``uavland drop --json`` contract).
+
+    Keys: ``overturned``, ``overturn_time_s``, ``touchdown_time_s``, ``peak_normal_force_n``
+    and ``peak_normal_force_time_s`` (per footpad), ``min_vertical_velocity_mps`` (the paper's
+    sign: negative on the rebound), ``steady_roll_deg``, ``steady_stroke_m`` (per absorber),
+    ``steady_total_normal_force_n``, ``roll_settle_time_s``, ``min_stability_distance_m``,
+    ``energy_balance_error_j``, ``steps``, ``wall_time_s``, ``stop_reason``.
+    """
+    t = trajectory.time
+    fn = trajectory.normal_force
+    touching = np.flatnonzero(trajectory.contact_active.any(axis=1))
+    touchdown = float(t[touching[0]]) if touching.size else None
+    after = t >= (touchdown if touchdown is not None else t[-1])
+    peaks = fn.max(axis=0)
+    peak_times = t[np.argmax(fn, axis=0)]
+    vz_paper = trajectory.vertical_velocity
+    window = t >= t[-1] - STEADY_WINDOW_S
+    roll = trajectory.roll_deg
+    final_roll = float(np.mean(roll[window]))
+    outside = np.flatnonzero(np.abs(roll - final_roll) > ROLL_SETTLE_BAND_DEG)
+    settle = (
+        float(t[outside[-1] + 1])
+        if outside.size and outside[-1] + 1 < t.size
+        else (float(t[0]) if not outside.size else None)
+    )
+    stroke = trajectory.stroke
+    return {
+        "overturned": stability.overturned,
+        "overturn_time_s": stability.overturn_time,
+        "touchdown_time_s": touchdown,
+        "peak_normal_force_n": peaks.tolist(),
+        "peak_normal_force_time_s": peak_times.tolist(),
+        "min_vertical_velocity_mps": float(np.min(vz_paper[after])) if after.any() else None,
+        "steady_roll_deg": final_roll,
+        "steady_stroke_m": (stroke[window].mean(axis=0).tolist() if stroke.shape[1] else []),
+        "steady_total_normal_force_n": float(np.mean(fn[window].sum(axis=1))),
+        "roll_settle_time_s": settle,
+        "min_stability_distance_m": float(np.min(stability.d_min)),
+        "energy_balance_error_j": float(np.max(np.abs(trajectory.energy_balance_error))),
+        "steps": int(trajectory.meta["steps"]),
+        "wall_time_s": float(
+            wall_time if wall_time is not None else trajectory.meta["wall_time_s"]
+        ),
+        "stop_reason": trajectory.meta["stop_reason"],
+    }
+
+
+def land(
+    vehicle: Vehicle | None,
+    terrain: Terrain,
+    *,
+    vz: float = 1.5,
+    vy: float = 0.0,
+    gear: GearName | None = None,
+    start: Start = "drop",
+    duration: float = 2.0,
+    dt: float = 2e-4,
+    physics: Physics | None = None,
+    log_rate: float = 1000.0,
+    stop_on_overturn: bool = False,
+    settle: bool = False,
+) -> LandingResult:
+    """Simulate one landing and evaluate the paper's criteria.
+
+    Args:
+        vehicle: The vehicle (default the paper's UAV with the chosen gear).
+        terrain: The terrain.
+        vz: Descent speed at touchdown [m/s], positive down (the paper's V_Z).
+        vy: Horizontal speed [m/s] along +y (the paper's V_Y).
+        gear: ``"adaptive"`` or ``"conventional"``; default the vehicle's own.
+        start: ``"drop"`` or ``"touchdown"`` (see the module docstring).
+        duration: Simulated time [s].
+        dt: Time step [s].
+        physics: Physical parameters; default :meth:`Physics.paper`.
+        log_rate: Logging rate [Hz].
+        stop_on_overturn: Stop at the first sample whose stability distance is negative.
+        settle: Stop once the vehicle has settled.
+    """
+    if gear is None:
+        gear = (
+            "conventional"
+            if vehicle is not None and vehicle.gear == "conventional"
+            else ("adaptive")
+        )
+    v = _vehicle_for(vehicle, gear)
+    physics = physics or Physics.paper()
+    state, targets = touchdown_state(
+        v, terrain, vz=vz, vy=vy, start=start, gravity=physics.gravity or G
+    )
+    sim = Simulation(v, terrain, physics, dt=dt, targets=targets)
+    stops = []
+    if stop_on_overturn:
+        stops.append(_overturn_stop(sim))
+    wall = _time.perf_counter()
+    traj = sim.run(state, duration, log_rate=log_rate, stop=stops or None, settle=settle)
+    wall = _time.perf_counter() - wall
+    history = stability_history(traj.time, traj.footpad_positions, traj.com)
+    settings = {
+        "terrain": terrain.spec or terrain.describe(),
+        "vz_mps": vz,
+        "vy_mps": vy,
+        "gear": gear,
+        "start": start,
+        "duration_s": duration,
+        "dt_s": dt,
+    }
+    return LandingResult(
+        vehicle=v,
+        terrain=terrain,
+        trajectory=traj,
+        stability=history,
+        metrics=landing_metrics(traj, history, wall),
+        settings=settings,
+    )
+
+
+def _overturn_stop(sim: Simulation) -> Any:
+    """A stop condition that fires once the stability distance is negative."""
+    import pinocchio as pin
+
+    from uavland.stability import stability_distance
+
+    data = sim.model.createData()
+    frames = [sim.model.getFrameId(f.name) for f in sim.vehicle.footpads]
+
+    def overturned(t: float, q: NDArray[np.float64], v: NDArray[np.float64]) -> bool:
+        pin.framesForwardKinematics(sim.model, data, q)
+        feet = np.array([data.oMf[f].translation[:2] for f in frames])
+        com = pin.centerOfMass(sim.model, data, q, False)
+        return stability_distance(feet, com[:2]) < 0.0
+
+    return overturned
+
+
+def drop_test(
+    vehicle: Vehicle | None,
+    terrain: Terrain,
+    vz: float = 1.5,
+    vy: float = 0.0,
+    gear: GearName | None = None,
+    duration: float = 2.0,
+    **kwargs: Any,
+) -> LandingResult:
+    """The paper's drop test (section 3.2): free fall onto the terrain at ``vz``.
+
+    Same arguments as :func:`land` (``start`` defaults to ``"drop"``).
+    """
+    kwargs.setdefault("start", "drop")
+    return land(vehicle, terrain, vz=vz, vy=vy, gear=gear, duration=duration, **kwargs)
+
+
+#: The paper's two landing cases of section 4.2 (Figure 9): (slope_deg, vy_mps), vz = 1.5.
+PAPER_LANDING_CASES: dict[str, tuple[float, float]] = {
+    "flat_vy_1_5": (0.0, 1.5),
+    "slope10_vy_minus_0_2": (10.0, -0.2),
+}
+
+
+def landing_case(
+    slope_deg: float,
+    vy: float,
+    gear: GearName = "adaptive",
+    *,
+    vehicle: Vehicle | None = None,
+    vz: float = 1.5,
+    duration: float = 2.5,
+    start: Start = "touchdown",
+    **kwargs: Any,
+) -> LandingResult:
+    """A landing on a slope with a horizontal speed (section 4.2), from touchdown by default."""
+    from uavland.terrain import Flat, Slope
+
+    terrain = Flat() if slope_deg == 0.0 else Slope(angle_deg=slope_deg)
+    return land(vehicle, terrain, vz=vz, vy=vy, gear=gear, duration=duration, start=start, **kwargs)
+
+
+__all__ = [
+    "PAPER_LANDING_CASES",
+    "LandingResult",
+    "drop_test",
+    "land",
+    "landing_case",
+    "landing_metrics",
+    "touchdown_state",
+]

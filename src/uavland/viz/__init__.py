@@ -1,0 +1,1 @@
+"""Plots and replays of recorded trajectories (never of the running loop)."""
