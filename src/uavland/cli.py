@@ -172,6 +172,50 @@ def _cmd_drop(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from uavland.calibration import calibrate
+
+    quiet = args.json or args.quiet
+    result = calibrate(rounds=args.rounds, progress=None if quiet else print)
+    payload = result.to_dict()
+    if args.json:
+        _emit_json(payload)
+        return EXIT_OK
+    print("fitted:")
+    for name, value in result.fitted.items():
+        print(f"  {name:<18} {value:.6g}")
+    print("fitting set (model vs paper):")
+    for name, value in result.figures.items():
+        print(f"  {name:<34} {value:10.4g}  paper {payload['targets'][name]:g}")
+    for note in result.notes:
+        print(f"  note: {note}")
+    print(
+        f"{'converged' if result.converged else 'NOT converged'} after "
+        f"{payload['evaluations']} evaluations in {result.wall_time_s:.1f} s"
+    )
+    return EXIT_OK if result.converged else EXIT_FAILED
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from uavland.validation import format_rst, format_table, report, validate
+
+    quiet = args.json or args.quiet
+    rows = validate(boundaries=not args.no_boundaries, progress=None if quiet else print)
+    if args.rst:
+        args.rst.parent.mkdir(parents=True, exist_ok=True)
+        args.rst.write_text(format_rst(rows))
+    payload = report(rows)
+    if args.json:
+        _emit_json(payload)
+        return EXIT_OK
+    print(format_table(rows))
+    print(
+        f"held-out figures within the paper's 7 %: {payload['held_out_within_7_percent']} of "
+        f"{payload['held_out']}"
+    )
+    return EXIT_OK
+
+
 def _pair(name: str, text: str) -> tuple[float, float]:
     try:
         values = tuple(float(v) for v in text.split(","))
@@ -227,6 +271,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", type=Path, help="save Figure 7-style curves (.png, .pdf)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_drop)
+
+    p = sub.add_parser("calibrate", help="fit the unknown parameters to the paper's fitting set")
+    p.add_argument("--rounds", type=int, default=2, help="alternations of the 1-D fits")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_calibrate)
+
+    p = sub.add_parser("validate", help="the paper's figures beside uavland's (the report)")
+    p.add_argument("--no-boundaries", action="store_true", help="skip the boundary searches")
+    p.add_argument("--rst", type=Path, help="also write the table as reStructuredText")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_validate)
     return parser
 
 

@@ -16,6 +16,9 @@ from uavland.actuators import ServoParams
 from uavland.contact import ContactParams, FrictionParams
 from uavland.errors import ParameterError
 
+#: Contact damping fitted to the paper's step peak (``uavland calibrate``, 2026-12-13) [N s/m].
+PAPER_CONTACT_DAMPING = 1695.0
+
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class Physics:
@@ -55,8 +58,15 @@ class Physics:
 
     @classmethod
     def paper(cls) -> Physics:
-        """The defaults used for the paper's UAV."""
-        return cls()
+        """The physics of the paper's UAV: the defaults with the calibrated values.
+
+        Calibrated (``uavland calibrate``, see :mod:`uavland.calibration`): the contact
+        damping D = 1695 N s/m, fitted to the leg-1 peak of the drop on the 0.05 m step
+        (2644 N). The friction level could not be fitted to the flat-ground boundary (1.728
+        m/s) within mu_s <= 1.2: uavland's vehicle stays up to several m/s (docs/validation),
+        so the friction keeps its starting values.
+        """
+        return cls(contact=ContactParams(damping=PAPER_CONTACT_DAMPING))
 
     def replace(self, **changes: Any) -> Physics:
         """A copy with some fields changed."""

@@ -51,8 +51,8 @@ LIMIT_FIELDS = [name for name in TUPLE_FIELDS if name.endswith("_limits_deg")]
 
 # The exceptions to "every number must be > 0". A new numeric field is held to > 0 until it is
 # listed here, on purpose: allowing zero or a negative value must be a decision.
-ZERO_ALLOWED = {"max_height_difference", "max_slope_deg", "hip_attach_z"}
-NEGATIVE_ALLOWED = {"hip_attach_z", "ankle_rest_deg"}
+ZERO_ALLOWED = {"max_height_difference", "max_slope_deg", "hip_attach_z", "fuselage_com_z"}
+NEGATIVE_ALLOWED = {"hip_attach_z", "ankle_rest_deg", "fuselage_com_z"}
 
 KNOWN_BUGS: dict[tuple[str, str], str] = {}
 
@@ -192,8 +192,7 @@ def test_zero_is_accepted_where_allowed(name: str) -> None:
 
 @pytest.mark.parametrize("name", sorted(NEGATIVE_ALLOWED))
 def test_negative_is_accepted_where_allowed(name: str) -> None:
-    assert getattr(DEFAULTS, name) < 0.0  # the defaults themselves are negative
-    value = getattr(DEFAULTS, name) * 1.01
+    value = getattr(DEFAULTS, name) * 1.01 if getattr(DEFAULTS, name) < 0.0 else -0.01
     assert getattr(VehicleParams(**{name: value}), name) == value
 
 

@@ -89,6 +89,10 @@ class VehicleParams:
         max_slope_deg: Limit ``|alpha|`` of the leg adjustment on a slope [deg] (20).
         fuselage_size: Fuselage box (length x, width y, height z) [m]; chosen: a 0.36 m square
             frame of 0.16 m height, the size of a 30 kg-class multirotor's central body.
+        fuselage_com_z: Height of the fuselage's centre of mass above the body origin [m];
+            chosen: 0 (the box's centre). The paper lumps controllers and batteries "as a mass
+            block inside the fuselage" without saying where; this sets the vehicle's centre of
+            mass height, which decides how easily it tips.
         hip_attach_radius: Horizontal distance of each hip joint 1 from the body origin, along
             the leg's diagonal [m]; chosen so the nominal pose has the femur 20 deg up.
         hip_attach_z: Height of the hip joints in the body frame [m]; chosen: just below the
@@ -139,6 +143,7 @@ class VehicleParams:
     max_slope_deg: float = 20.0
     # Not in the paper: chosen, see each attribute's description.
     fuselage_size: tuple[float, float, float] = (0.36, 0.36, 0.16)
+    fuselage_com_z: float = 0.0
     hip_attach_radius: float = 0.112
     hip_attach_z: float = -0.095
     hip_arm_length: float = 0.05
@@ -206,6 +211,7 @@ class VehicleParams:
             _positive(name, getattr(self, name))
         _non_negative("max_height_difference", self.max_height_difference)
         _finite("hip_attach_z", self.hip_attach_z)
+        _finite("fuselage_com_z", self.fuselage_com_z)
         _finite("ankle_rest_deg", self.ankle_rest_deg)
         _finite("max_slope_deg", self.max_slope_deg)
         if not (0.0 <= self.max_slope_deg < 60.0):

@@ -263,7 +263,7 @@ def write_urdf(params: VehicleParams | None = None, gear: Gear = "adaptive") -> 
     sx, sy, sz = params.fuselage_size
     m = params.fuselage_mass
     box = (m * (sy**2 + sz**2) / 12.0, m * (sx**2 + sz**2) / 12.0, m * (sx**2 + sy**2) / 12.0)
-    body = _inertial(m, (0.0, 0.0, 0.0), box)
+    body = _inertial(m, (0.0, 0.0, params.fuselage_com_z), box)
     body += _visual(f'<box size="{_vec((sx, sy, sz))}"/>', "fuselage")
     # Rotor discs: visual only (their mass is part of the fuselage in Table 1).
     span = 0.5 * max(sx, sy) + 0.2

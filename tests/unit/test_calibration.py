@@ -1,0 +1,70 @@
+"""Calibration and validation plumbing: the searches on synthetic outcomes, the report rows."""
+
+from __future__ import annotations
+
+import pytest
+
+import uavland.calibration as cal
+from uavland.physics import Physics
+from uavland.validation import PAPER_FIGURES, Row, format_rst, format_table, report
+
+
+@pytest.mark.parametrize(("threshold", "sign"), [(1.728, 1), (4.121, -1), (0.1, 1)])
+def test_boundary_bisection_finds_a_known_threshold(
+    monkeypatch: pytest.MonkeyPatch, threshold: float, sign: int
+) -> None:
+    calls: list[float] = []
+
+    def stable(vehicle: object, slope: float, vy: float, physics: Physics) -> bool:
+        calls.append(vy)
+        return abs(vy) < threshold
+
+    monkeypatch.setattr(cal, "landing_is_stable", stable)
+    found = cal.boundary_at_slope(None, 0.0, Physics(), sign=sign)
+    assert found is not None
+    assert abs(found - sign * threshold) <= cal.BOUNDARY_RESOLUTION_MPS
+    assert all(v * sign > 0 for v in calls)
+
+
+def test_boundary_search_reports_none_when_always_stable(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(cal, "landing_is_stable", lambda *a, **k: True)
+    assert cal.boundary_at_slope(None, 0.0, Physics(), vy_max=2.0) is None
+
+
+def test_root_or_best_brackets_and_falls_back() -> None:
+    notes: list[str] = []
+    assert cal._root_or_best(lambda x: x - 2.0, (0.0, 5.0), 1e-9, "x", notes) == pytest.approx(2.0)
+    assert notes == []
+    assert cal._root_or_best(lambda x: x + 1.0, (0.0, 5.0), 1e-9, "x", notes) == 0.0
+    assert "no root" in notes[0]
+
+
+def test_peak_grows_with_the_contact_damping() -> None:
+    # the step peak is the Kelvin-Voigt jump: it must grow with D (what the fit relies on)
+    low = cal.leg1_step_peak(None, cal.with_damping(Physics(), 800.0))
+    high = cal.leg1_step_peak(None, cal.with_damping(Physics(), 1600.0))
+    assert high > low > 0.0
+
+
+def test_with_friction_keeps_the_stribeck_drop() -> None:
+    f = cal.with_friction(Physics(), 1.0).friction
+    assert f.mu_s == 1.0 and f.mu_m == pytest.approx(1.0 - cal.FRICTION_DROP)
+
+
+def test_report_rows() -> None:
+    figs = {f.key: f for f in PAPER_FIGURES}
+    rows = [
+        Row(figs["step_leg1_peak"], 2644.0 * 1.05),
+        Row(figs["slope_leg1_peak"], 2427.0 * 0.9),
+        Row(figs["step_peak_larger"], True),
+        Row(figs["case1_conv_overturn"], None, "did not overturn"),
+    ]
+    assert rows[0].within and rows[0].relative == pytest.approx(0.05)
+    assert not rows[1].within and rows[1].difference == pytest.approx(-242.7)
+    assert rows[2].within and rows[2].difference is None
+    assert not rows[3].within
+    text = format_table(rows)
+    assert "held out" in text and "fitted" in text and "did not overturn" in text
+    assert format_rst(rows).startswith(".. list-table::")
+    summary = report(rows)
+    assert summary["held_out"] == 3 and summary["held_out_within_7_percent"] == 1
