@@ -28,6 +28,10 @@ demo: install
 	$(VENV)/bin/uavland drop --terrain step:0.05 --duration 1.0 --plot out/drop_step.png --save out/drop_step.npz
 	$(VENV)/bin/uavland drop --terrain slope:10 --duration 1.0 --plot out/drop_slope.png --json > out/drop_slope.json
 	@tail -n 1 out/drop_slope.json
+	$(VENV)/bin/uavland drop --terrain flat --vy 1.5 --start touchdown --duration 2.5 --plot out/case1_adaptive.png
+	$(VENV)/bin/uavland drop --terrain flat --vy 1.5 --start touchdown --duration 2.5 --gear conventional --plot out/case1_conventional.png
+	$(VENV)/bin/uavland drop --terrain slope:10 --vy -0.2 --start touchdown --duration 2.5 --gear conventional --plot out/case2_conventional.png
+	$(VENV)/bin/uavland validate --no-boundaries --quiet
 
 lint: install
 	$(VENV)/bin/ruff check $(LINTED)
