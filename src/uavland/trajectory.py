@@ -40,6 +40,11 @@ _ARRAYS = (
 )
 
 
+def _jsonable(data: dict[str, Any]) -> dict[str, Any]:
+    """Tuples as lists, for JSON metadata."""
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in data.items()}
+
+
 def _ro(array: NDArray[Any]) -> NDArray[Any]:
     array = np.asarray(array)
     array.setflags(write=False)
@@ -110,6 +115,12 @@ class Trajectory:
             "nq": int(model.nq),
             "nv": int(model.nv),
             "locked": bool(sim.locked),
+            # enough to rebuild the model for a replay: the full vehicle's joint targets (the
+            # locked joints' angles) and its parameters when it is the paper's
+            "joint_targets": [float(x) for x in sim.targets[7:]],
+            "vehicle_params": (
+                None if sim.vehicle.params is None else _jsonable(sim.vehicle.params.to_dict())
+            ),
         }
         return cls(arrays, meta)
 
