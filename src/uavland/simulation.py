@@ -624,8 +624,10 @@ class Simulation:
         wall = time.perf_counter()
         k = 0
         energy = self._energy
+        next_log = 0
+        next_refresh = 0
         while True:
-            if k % log_every == 0 or k == n_steps:
+            if k == next_log:
                 t = t0 + k * dt
                 log_t[n_logged] = t
                 log_q[n_logged] = q
@@ -635,6 +637,7 @@ class Simulation:
                 log_e[n_logged] = self._energy
                 log_p[n_logged] = self._ptpos[self._contact_points]
                 n_logged += 1
+                next_log = min(k + log_every, n_steps)
                 if np.any(cout[:, K.C_DEPTH] > radius):
                     worst_pad = int(np.argmax(cout[:, K.C_DEPTH] - radius))
                     raise ContactError(
@@ -656,22 +659,28 @@ class Simulation:
                             break
                     else:
                         calm_since = None
-            if k % refresh_every == 0 and energy[K.E_MAXDEPTH] > -CONTACT_PROXIMITY_M:
-                self.refresh_effective_masses(q)
-            a = aba(model, data, q, v, tau)
-            status = step(packed, a, ints, reals, work)
-            k += 1
-            if status != K.STATUS_OK:
-                index = int(self._energy[K.E_BADINDEX])
-                what = (
-                    "a non-finite value (NaN/Inf)"
-                    if status == K.STATUS_NONFINITE
-                    else (f"a runaway velocity (> {self.physics.max_speed:g})")
-                )
-                raise SimulationDiverged(
-                    f"simulation diverged at t = {t0 + k * dt:.6g} s (step {k}, dt = {dt:g} s): "
-                    f"{what} in {self._coordinate_name(index)}"
-                )
+            if k >= next_refresh:
+                if energy[K.E_MAXDEPTH] > -CONTACT_PROXIMITY_M:
+                    self.refresh_effective_masses(q)
+                next_refresh = k + refresh_every
+            # The hot loop: one ABA and one kernel call per step, up to the next log or refresh.
+            block = min(next_log, next_refresh) - k
+            for i in range(block):
+                a = aba(model, data, q, v, tau)
+                status = step(packed, a, ints, reals, work)
+                if status:
+                    k += i + 1
+                    index = int(self._energy[K.E_BADINDEX])
+                    what = (
+                        "a non-finite value (NaN/Inf)"
+                        if status == K.STATUS_NONFINITE
+                        else (f"a runaway velocity (> {self.physics.max_speed:g})")
+                    )
+                    raise SimulationDiverged(
+                        f"simulation diverged at t = {t0 + k * dt:.6g} s (step {k}, dt = "
+                        f"{dt:g} s): {what} in {self._coordinate_name(index)}"
+                    )
+            k += block
         wall = time.perf_counter() - wall
         s = slice(0, n_logged)
         return Trajectory.from_simulation(
