@@ -423,26 +423,28 @@ class Simulation:
     # ------------------------------------------------------------------------ helpers
     def to_model_q(self, q_full: ArrayLike) -> NDArray[np.float64]:
         """A configuration of the vehicle's full model as one of this simulation's model."""
-        q_full = np.asarray(q_full, dtype=float)
-        if q_full.shape == (self.model.nq,) and not self.locked:
-            return q_full.copy()
-        if q_full.shape != (self.vehicle.nq,):
-            raise ParameterError("q", f"must have {self.vehicle.nq} entries, got {q_full.shape}")
-        out = np.empty(self.model.nq)
-        for fi, mi, n in self._q_map:
-            out[mi : mi + n] = q_full[fi : fi + n]
-        return out
+        return self._to_model("q", q_full, self.vehicle.nq, self.model.nq, self._q_map)
 
     def to_model_v(self, v_full: ArrayLike) -> NDArray[np.float64]:
         """A velocity of the vehicle's full model as one of this simulation's model."""
-        v_full = np.asarray(v_full, dtype=float)
-        if v_full.shape == (self.model.nv,) and not self.locked:
-            return v_full.copy()
-        if v_full.shape != (self.vehicle.nv,):
-            raise ParameterError("v", f"must have {self.vehicle.nv} entries, got {v_full.shape}")
-        out = np.empty(self.model.nv)
-        for fi, mi, n in self._v_map:
-            out[mi : mi + n] = v_full[fi : fi + n]
+        return self._to_model("v", v_full, self.vehicle.nv, self.model.nv, self._v_map)
+
+    def _to_model(
+        self,
+        name: str,
+        values: ArrayLike,
+        n_full: int,
+        n_model: int,
+        index_map: list[tuple[int, int, int]],
+    ) -> NDArray[np.float64]:
+        array = np.asarray(values, dtype=float)
+        if array.shape == (n_model,) and not self.locked:
+            return array.copy()
+        if array.shape != (n_full,):
+            raise ParameterError(name, f"must have {n_full} entries, got {array.shape}")
+        out = np.empty(n_model)
+        for fi, mi, n in index_map:
+            out[mi : mi + n] = array[fi : fi + n]
         return out
 
     def _coordinate_name(self, index: int) -> str:
