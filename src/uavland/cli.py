@@ -125,6 +125,10 @@ def _cmd_drop(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.vz) and args.vz >= 0.0):
         raise ParameterError("--vz", f"must be a descent speed >= 0 [m/s], got {args.vz!r}")
     terrain = parse_terrain(args.terrain)
+    if args.html:
+        from uavland.viz.meshcat import import_meshcat
+
+        import_meshcat()  # fail before the simulation when meshcat is missing
     result = drop_test(
         None,
         terrain,
@@ -142,6 +146,13 @@ def _cmd_drop(args: argparse.Namespace) -> int:
         from uavland.viz.plots import plot_drop
 
         plot_drop(result, args.plot)
+    if args.html:
+        from uavland.viz.meshcat import Replay
+
+        replay = Replay(result.trajectory, vehicle=result.vehicle, terrain=result.terrain)
+        html_path = replay.save_html(args.html)
+        if not args.json:
+            print(f"replay: {html_path}")
     m = result.metrics
     payload = {**result.settings, **m}
     if args.json:
@@ -169,6 +180,24 @@ def _cmd_drop(args: argparse.Namespace) -> int:
         f"  {m['steps']} steps in {m['wall_time_s']:.2f} s; energy balance error "
         f"{m['energy_balance_error_j']:.3g} J"
     )
+    return EXIT_OK
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from uavland.viz.meshcat import Replay, import_meshcat, wait_for_interrupt
+
+    import_meshcat()
+    replay = Replay.from_file(args.trajectory)
+    html = args.html
+    if html is None and not args.open:
+        html = args.trajectory.with_suffix(".html")
+    if html is not None:
+        print(replay.save_html(html))
+    if args.open:
+        with replay:
+            print(replay.open(), flush=True)
+            print("serving the replay; Ctrl-C stops the viewer", file=sys.stderr)
+            wait_for_interrupt()
     return EXIT_OK
 
 
@@ -269,8 +298,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--log-rate", type=float, default=1000.0, help="logging rate [Hz]")
     p.add_argument("--save", type=Path, help="save the trajectory (.npz)")
     p.add_argument("--plot", type=Path, help="save Figure 7-style curves (.png, .pdf)")
+    p.add_argument("--html", type=Path, help="save a browser replay (self-contained .html)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_drop)
+
+    p = sub.add_parser("replay", help="replay a saved trajectory in a browser (Meshcat)")
+    p.add_argument("trajectory", type=Path, help="a trajectory saved with --save (.npz)")
+    p.add_argument(
+        "--html", type=Path, help="write a self-contained .html file (default: next to the .npz)"
+    )
+    p.add_argument("--open", action="store_true", help="start a Meshcat server and print its URL")
+    p.set_defaults(func=_cmd_replay)
 
     p = sub.add_parser("calibrate", help="fit the unknown parameters to the paper's fitting set")
     p.add_argument("--rounds", type=int, default=2, help="alternations of the 1-D fits")
@@ -284,7 +322,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_validate)
+    _add_sweep_commands(sub)
     return parser
+
+
+def _add_sweep_commands(sub: Any) -> None:
+    """``uavland boundary`` and ``uavland envelope`` (in :mod:`uavland.sweep.cli`)."""
+    from uavland.sweep.cli import add_commands
+
+    add_commands(sub)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
