@@ -25,7 +25,7 @@ demo: install
 	$(VENV)/bin/uavland adapt --terrain step:0.05
 	$(VENV)/bin/uavland adapt --terrain slope:10
 	mkdir -p out
-	$(VENV)/bin/uavland drop --terrain step:0.05 --duration 1.0 --plot out/drop_step.png --save out/drop_step.npz
+	$(VENV)/bin/uavland drop --terrain step:0.05 --duration 1.0 --plot out/drop_step.png --save out/drop_step.npz --html out/drop_step.html
 	$(VENV)/bin/uavland drop --terrain slope:10 --duration 1.0 --plot out/drop_slope.png --json > out/drop_slope.json
 	@tail -n 1 out/drop_slope.json
 	$(VENV)/bin/uavland drop --terrain flat --vy 1.5 --start touchdown --duration 2.5 --plot out/case1_adaptive.png
