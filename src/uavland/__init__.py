@@ -28,6 +28,16 @@ from uavland.physics import Physics
 from uavland.scenarios import LandingResult, drop_test, land, landing_case
 from uavland.simulation import Simulation, State
 from uavland.stability import stability_distance, stability_history
+from uavland.sweep import (
+    BoundaryResult,
+    GridResult,
+    LandingEnvelope,
+    ProbabilityMap,
+    ResultStore,
+    stability_boundary,
+    stability_grid,
+    stability_probability,
+)
 from uavland.terrain import Compound, Flat, Heightfield, Slope, Step, Terrain, parse_terrain
 from uavland.trajectory import Trajectory
 from uavland.vehicle import LegGeometry, Vehicle, VehicleParams, save_urdf, write_urdf
@@ -47,6 +57,14 @@ __all__ = [
     "landing_case",
     "stability_distance",
     "stability_history",
+    "BoundaryResult",
+    "GridResult",
+    "LandingEnvelope",
+    "ProbabilityMap",
+    "ResultStore",
+    "stability_boundary",
+    "stability_grid",
+    "stability_probability",
     "Adaptation",
     "AdaptationError",
     "Compound",

@@ -1,0 +1,167 @@
+"""Unit tests of sweep tasks: content keys, parameter round trips, outcome classification."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+import pytest
+
+from uavland.errors import ParameterError
+from uavland.physics import Physics
+from uavland.stability import stability_distance
+from uavland.sweep.landing import (
+    BEYOND_LIMIT,
+    DIVERGED,
+    ERROR,
+    OVERTURNED,
+    STABLE,
+    TIMEOUT,
+    simulate_landing,
+    stability_distance_fast,
+)
+from uavland.sweep.tasks import (
+    FunctionTask,
+    LandingTask,
+    canonical_json,
+    content_key,
+    execute,
+    physics_from_dict,
+    vehicle_params_dict,
+)
+from uavland.vehicle.params import VehicleParams
+
+SYNTH = "uavland.sweep.synthetic:intervals"
+# The compiled stability distance runs the same float operations as uavland.stability's, in
+# the same order: equal to the last bit except for the final division (one rounding).
+DISTANCE_TOL = 1e-15
+
+
+def test_content_key_is_canonical_and_covers_every_input() -> None:
+    a = LandingTask.create(10.0, -0.2)
+    assert a.key == LandingTask.create(10, -0.2).key == content_key(a.inputs())
+    assert len(a.key) == 64
+    assert LandingTask.create(0.0, -0.0).key == LandingTask.create(0.0, 0.0).key
+    others = [
+        LandingTask.create(10.5, -0.2),
+        LandingTask.create(10.0, -0.201),
+        LandingTask.create(10.0, -0.2, vz=1.4),
+        LandingTask.create(10.0, -0.2, gear="conventional"),
+        LandingTask.create(10.0, -0.2, dt=1e-4),
+        LandingTask.create(10.0, -0.2, physics=Physics()),
+        LandingTask.create(10.0, -0.2, vehicle=VehicleParams(fuselage_mass=17.0)),
+        LandingTask.create(10.0, -0.2, settle_speed=0.01),
+    ]
+    assert len({t.key for t in others} | {a.key}) == len(others) + 1
+    # the family is the key without the point
+    assert a.family == LandingTask.create(3.0, 7.0).family != others[2].family
+    # provenance text is not physics
+    assert a.key == LandingTask.create(10.0, -0.2, vehicle=VehicleParams(provenance="x")).key
+    # the version is part of the key
+    v2 = LandingTask(slope_deg=10.0, vy=-0.2, version="999")
+    assert v2.key != a.key
+
+
+def test_canonical_json_rejects_non_finite_and_objects() -> None:
+    assert canonical_json({"b": (1, 2.0), "a": -0.0}) == '{"a":0.0,"b":[1,2.0]}'
+    with pytest.raises(ParameterError):
+        canonical_json({"x": float("nan")})
+    with pytest.raises(ParameterError):
+        canonical_json({"x": object()})
+
+
+def test_physics_and_vehicle_round_trip() -> None:
+    ph = Physics.paper()
+    assert physics_from_dict(ph.to_dict()) == ph
+    assert physics_from_dict(json.loads(canonical_json(ph.to_dict()))) == ph
+    with pytest.raises(ParameterError, match="bogus"):
+        physics_from_dict({"bogus": 1})
+    with pytest.raises(ParameterError):
+        physics_from_dict({"contact": {"stiffnes": 1.0}})
+    d = vehicle_params_dict(VehicleParams(fuselage_mass=18.0))
+    assert VehicleParams.from_dict(d).fuselage_mass == 18.0
+    task = LandingTask.create(0.0, 0.0, vehicle=VehicleParams(fuselage_mass=18.0))
+    assert task.vehicle().params.fuselage_mass == 18.0
+    assert task.vehicle() is task.vehicle()  # built once per process
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"gear": "wheels"}, "gear"),
+        ({"vz": -1.0}, "vz"),
+        ({"dt": 0.0}, "dt"),
+        ({"vy": np.nan}, "vy"),
+    ],
+)
+def test_bad_task_inputs(kwargs: dict, field: str) -> None:
+    base = {"slope_deg": 0.0, "vy": 0.0}
+    with pytest.raises(ParameterError) as err:
+        LandingTask(**{**base, **kwargs})
+    assert err.value.field == field
+
+
+def test_a_urdf_vehicle_cannot_be_swept(ball) -> None:
+    with pytest.raises(ParameterError, match="VehicleParams"):
+        LandingTask.create(0.0, 0.0, vehicle=ball)
+
+
+@pytest.mark.parametrize(
+    ("params", "outcome"),
+    [
+        ({}, STABLE),
+        ({"stable": [[5.0, 6.0]]}, OVERTURNED),
+        ({"raise_at": [0.0]}, ERROR),
+        ({"diverge_at": [0.0]}, DIVERGED),
+    ],
+)
+def test_execute_records_every_outcome(params: dict, outcome: str) -> None:
+    result = execute(FunctionTask.create(SYNTH, 0.0, 0.0, **params))
+    assert result.outcome == outcome
+    if outcome == ERROR:
+        assert result.message.startswith("RuntimeError: synthetic failure")
+    if outcome == DIVERGED:
+        assert "divergence" in result.message
+
+
+def test_execute_cuts_a_hang_at_the_timeout() -> None:
+    start = time.perf_counter()
+    result = execute(FunctionTask.create(SYNTH, 0.0, 0.0, hang_at=[0.0]), timeout=0.2)
+    assert result.outcome == TIMEOUT
+    assert time.perf_counter() - start < 5.0
+    assert "wall-clock budget" in result.message
+
+
+def test_function_task_rejects_bad_paths_and_outcomes() -> None:
+    with pytest.raises(ParameterError):
+        FunctionTask(function="no_colon", slope_deg=0.0, vy=0.0)
+    bad = execute(FunctionTask.create("builtins:max", 0.0, 0.0))
+    assert bad.outcome == ERROR and "outcome" in bad.message
+
+
+def test_compiled_stability_distance_matches_the_criterion() -> None:
+    rng = np.random.default_rng(7)
+    for i in range(2000):
+        n = int(rng.integers(3, 7))
+        pts = rng.normal(size=(n, 2))
+        if i % 4 == 0:
+            pts = np.round(pts, 1)  # ties and collinear points
+        com = rng.normal(size=2) * 0.5
+        try:
+            ref = stability_distance(pts, com)
+        except ParameterError:
+            ref = -np.inf
+        got = stability_distance_fast(pts, float(com[0]), float(com[1]))
+        assert got == pytest.approx(ref, abs=DISTANCE_TOL) or got == ref
+
+
+def test_simulate_landing_classifies_the_adaptation_limit() -> None:
+    outcome, metrics = simulate_landing(25.0, 0.0)
+    assert outcome == BEYOND_LIMIT
+    assert "20" in metrics["message"]
+
+
+def test_simulate_landing_timeout() -> None:
+    outcome, metrics = simulate_landing(0.0, 0.0, timeout=1e-6)
+    assert outcome == TIMEOUT
