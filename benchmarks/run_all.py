@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Run every benchmark (``make bench``): bench_step.py, then bench_dt.py.
+"""Run every benchmark (``make bench``): bench_step.py, bench_dt.py, then bench_boundary.py.
 
 Run: ``python benchmarks/run_all.py [--json] [--strict] [--quick]``.
 
@@ -53,7 +53,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     step_args = ["--strict"] if args.strict else []
     dt_args: list[str] = []
+    boundary_args: list[str] = ["--json"]
     if args.quick:
+        boundary_args.append("--quick")
         step_args += ["--steps", "2000", "--repeats", "2"]
         dt_args += ["--dts", "5e-5,2e-4", "--duration", "0.5"]
     results: dict[str, Any] = {}
@@ -61,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, script, extra in (
         ("bench_step", "bench_step.py", step_args),
         ("bench_dt", "bench_dt.py", dt_args),
+        ("bench_boundary", "bench_boundary.py", boundary_args),
     ):
         codes[name], results[name] = run(script, extra)
     failed = [k for k, c in codes.items() if c != 0]

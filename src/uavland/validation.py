@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from uavland.calibration import FITTING_SET, boundary_at_slope
+from uavland.calibration import FITTING_SET
 from uavland.errors import StableStepWarning
 from uavland.physics import Physics
 from uavland.scenarios import LandingResult, drop_test, landing_case
@@ -187,18 +187,28 @@ def validate(
             not any(cases[k, "adaptive"].metrics["overturned"] for k in ("case1", "case2")),
             "",
         )
-        if boundaries:
-            for key, slope_deg, sign in (
-                ("flat_boundary_pos", 0.0, 1),
-                ("flat_boundary_neg", 0.0, -1),
-                ("boundary20_neg", 20.0, -1),
-                ("boundary20_pos", 20.0, 1),
-                ("boundary10_pos", 10.0, 1),
-                ("boundary8_5_neg", 8.5, -1),
-            ):
-                say(f"boundary {key}")
-                b = boundary_at_slope(vehicle, slope_deg, physics, sign=sign)
-                values[key] = (b, "" if b is not None else "stable up to 15 m/s")
+    if boundaries:
+        from uavland.sweep import stability_boundary
+
+        say("stability boundaries at 0, 8.5, 10 and 20 deg (uavland.sweep)")
+        table = stability_boundary(vehicle, [0.0, 8.5, 10.0, 20.0], physics=physics, progress=False)
+        for key, slope_deg, side in (
+            ("flat_boundary_pos", 0.0, "max"),
+            ("flat_boundary_neg", 0.0, "min"),
+            ("boundary20_neg", 20.0, "min"),
+            ("boundary20_pos", 20.0, "max"),
+            ("boundary10_pos", 10.0, "max"),
+            ("boundary8_5_neg", 8.5, "min"),
+        ):
+            b = table.at(slope_deg)
+            value = b.vy_max_mps if side == "max" else b.vy_min_mps
+            limited = str((b.max_limited_by if side == "max" else b.min_limited_by) or "range")
+            note = {
+                "transition": "",
+                "excluded": "the edge of the paper's excluded region, |vy| tan(alpha) = vz",
+                "range": "stable over the whole range, +-15 m/s",
+            }.get(limited, limited)
+            values[key] = (None if limited == "range" else value, note)
     rows = []
     for fig in PAPER_FIGURES:
         value, note = values.get(fig.key, (None, "not computed"))
