@@ -265,6 +265,7 @@ def format_rst(rows: list[Row], physics_note: str = "") -> str:
         diff_s = "" if d["difference"] is None else f"{d['difference']:+.3g} ({100 * rel:+.1f} %)"
         unit = f" [{d['unit']}]" if d["unit"] else ""
         note = f" ({d['note']})" if d["note"] else ""
+        note = note.replace("|", "\\|")  # not an RST substitution
         out += [
             f"   * - {d['description']}{unit}",
             f"     - {d['section']}",
