@@ -31,6 +31,7 @@ demo: install
 	$(VENV)/bin/uavland drop --terrain flat --vy 1.5 --start touchdown --duration 2.5 --plot out/case1_adaptive.png
 	$(VENV)/bin/uavland drop --terrain flat --vy 1.5 --start touchdown --duration 2.5 --gear conventional --plot out/case1_conventional.png
 	$(VENV)/bin/uavland drop --terrain slope:10 --vy -0.2 --start touchdown --duration 2.5 --gear conventional --plot out/case2_conventional.png
+	$(VENV)/bin/uavland boundary --slopes 0:20:5 --resolution 0.05 --plot out/boundary.png --csv out/boundary.csv --db out/boundary.sqlite --quiet
 	$(VENV)/bin/uavland validate --no-boundaries --quiet
 
 lint: install
