@@ -151,6 +151,21 @@ def pack_terrain(terrain: Terrain) -> tuple[NDArray[np.float64], Heightfield | N
     return out, (fields[0] if fields else None)
 
 
+#: The effective masses depend on the joint angles and the base's orientation only (not on
+#: its position): a refresh is skipped while none of them moved by more than this [rad]
+#: since the last one, a relative change of the effective masses of the same order.
+REFRESH_ANGLE_TOLERANCE_RAD = 1e-3
+
+
+def _moved(q: NDArray[np.float64], reference: NDArray[np.float64]) -> bool:
+    """Whether the orientation or a joint moved by more than the refresh tolerance."""
+    if q.size > 7 and float(np.max(np.abs(q[7:] - reference[7:]))) > REFRESH_ANGLE_TOLERANCE_RAD:
+        return True
+    dot = abs(float(np.dot(q[3:7], reference[3:7])))
+    # rotation angle between the two quaternions: 2 acos(|<q1, q2>|)
+    return 2.0 * math.acos(min(1.0, dot)) > REFRESH_ANGLE_TOLERANCE_RAD
+
+
 class _Packer:
     """Builds the kernel's flat integer / real / work arrays and records the offsets."""
 
@@ -628,6 +643,7 @@ class Simulation:
         energy = self._energy
         next_log = 0
         next_refresh = 0
+        refreshed_at: NDArray[np.float64] | None = None
         while True:
             if k == next_log:
                 t = t0 + k * dt
@@ -662,8 +678,11 @@ class Simulation:
                     else:
                         calm_since = None
             if k >= next_refresh:
-                if energy[K.E_MAXDEPTH] > -CONTACT_PROXIMITY_M:
+                if energy[K.E_MAXDEPTH] > -CONTACT_PROXIMITY_M and (
+                    refreshed_at is None or _moved(q, refreshed_at)
+                ):
                     self.refresh_effective_masses(q)
+                    refreshed_at = q.copy()
                 next_refresh = k + refresh_every
             # The hot loop: one ABA and one kernel call per step, up to the next log or refresh.
             block = min(next_log, next_refresh) - k
