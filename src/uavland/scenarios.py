@@ -260,16 +260,17 @@ def _overturn_stop(sim: Simulation) -> Any:
     """A stop condition that fires once the stability distance is negative."""
     import pinocchio as pin
 
-    from uavland.stability import stability_distance
+    from uavland.stability import stability_distance_fast
 
     data = sim.model.createData()
     frames = [sim.model.getFrameId(f.name) for f in sim.vehicle.footpads]
+    feet = np.empty((len(frames), 2))
 
     def overturned(t: float, q: NDArray[np.float64], v: NDArray[np.float64]) -> bool:
-        pin.framesForwardKinematics(sim.model, data, q)
-        feet = np.array([data.oMf[f].translation[:2] for f in frames])
-        com = pin.centerOfMass(sim.model, data, q, False)
-        return stability_distance(feet, com[:2]) < 0.0
+        com = pin.centerOfMass(sim.model, data, q, False)  # also places the joints
+        for i, f in enumerate(frames):
+            feet[i] = pin.updateFramePlacement(sim.model, data, f).translation[:2]
+        return bool(stability_distance_fast(feet, float(com[0]), float(com[1])) < 0.0)
 
     return overturned
 

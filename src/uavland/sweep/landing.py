@@ -43,7 +43,6 @@ import time
 import warnings
 from typing import Any
 
-import numba as nb
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
@@ -57,6 +56,7 @@ from uavland.errors import (
 from uavland.physics import Physics
 from uavland.scenarios import touchdown_state
 from uavland.simulation import Simulation
+from uavland.stability import stability_distance_fast
 from uavland.terrain import Flat, Slope, Terrain
 from uavland.vehicle.model import Vehicle
 
@@ -109,68 +109,6 @@ def upslope_trend_vy(slope_deg: float, vz: float) -> float:
     Above it the footpads' motion relative to the slope at touchdown is up the slope.
     """
     return vz * math.tan(math.radians(slope_deg))
-
-
-@nb.njit(cache=True)
-def stability_distance_fast(feet: NDArray[np.float64], cx: float, cy: float) -> float:
-    """d_min of :func:`uavland.stability.stability_distance` for few points (compiled).
-
-    The same convex hull (Andrew's monotone chain, collinear points dropped) and the same
-    signed distances; -inf when the hull has fewer than three vertices.
-    """
-    n = feet.shape[0]
-    # Lexicographic (x, then y) order, stable like np.lexsort: an insertion sort (few points).
-    idx = np.arange(n)
-    for i in range(1, n):
-        j = i
-        while j > 0:
-            a, b = idx[j - 1], idx[j]
-            if feet[a, 0] > feet[b, 0] or (feet[a, 0] == feet[b, 0] and feet[a, 1] > feet[b, 1]):
-                idx[j - 1], idx[j] = b, a
-                j -= 1
-            else:
-                break
-    hull = np.empty(2 * n + 1, dtype=np.int64)
-    k = 0
-    for i in range(n):
-        p = idx[i]
-        while k >= 2:
-            o, a = hull[k - 2], hull[k - 1]
-            cr = (feet[a, 0] - feet[o, 0]) * (feet[p, 1] - feet[o, 1]) - (
-                feet[a, 1] - feet[o, 1]
-            ) * (feet[p, 0] - feet[o, 0])
-            if cr <= 0.0:
-                k -= 1
-            else:
-                break
-        hull[k] = p
-        k += 1
-    lower = k
-    for i in range(n - 1, -1, -1):
-        p = idx[i]
-        while k >= lower + 1:
-            o, a = hull[k - 2], hull[k - 1]
-            cr = (feet[a, 0] - feet[o, 0]) * (feet[p, 1] - feet[o, 1]) - (
-                feet[a, 1] - feet[o, 1]
-            ) * (feet[p, 0] - feet[o, 0])
-            if cr <= 0.0:
-                k -= 1
-            else:
-                break
-        hull[k] = p
-        k += 1
-    m = k - 1  # the last point repeats the first
-    if m < 3:
-        return -np.inf
-    best = np.inf
-    for i in range(m):
-        a, b = hull[i], hull[i + 1]
-        ex = feet[b, 0] - feet[a, 0]
-        ey = feet[b, 1] - feet[a, 1]
-        d = (ex * (cy - feet[a, 1]) - ey * (cx - feet[a, 0])) / math.sqrt(ex * ex + ey * ey)
-        if d < best:
-            best = d
-    return best
 
 
 def terrain_for(slope_deg: float) -> Terrain:
