@@ -12,9 +12,11 @@ a. ``pin.aba(model, data, q, v, tau)`` alone, in a tight Python loop, on the sim
    (``sim.model``, ``sim.data``) at the standing state;
 b. uavland's full step: ``Simulation.run`` of the paper's UAV standing on flat ground after
    ``adapt()`` (twelve servos, four contacts, four absorbers), ``log_rate=10``, as
-   ``wall_time_s / steps`` of the trajectory's meta; and the bare loop of the two calls of
-   ``run``'s inner loop (``aba`` then ``step_kernel`` with ``sim._ints``, ``sim._reals``,
-   ``sim._work``), so that what ``run`` adds is visible;
+   ``wall_time_s / steps`` of the trajectory's meta, with the default ``dynamics="compiled"``
+   (uavland's compiled ABA and the step kernel, a block of steps per call); for information,
+   the same run with ``dynamics="pinocchio"`` (``pin.aba`` from Python at every step) and the
+   bare loop of that path's two calls (``aba`` then ``step_kernel`` with ``sim._ints``,
+   ``sim._reals``, ``sim._work``), so that what ``run`` adds is visible;
 c. MuJoCo's ``mj_step`` on the same vehicle (the URDF converted by MuJoCo, then a free joint,
    footpad spheres against a ground plane, position servos with damping on the motor joints
    and a spring-damper on each ankle standing in for its absorber), standing on the ground, at
@@ -44,6 +46,7 @@ import numpy as np
 import pinocchio as pin
 
 import uavland as ul
+from uavland import aba as compiled
 from uavland import kernel as K
 from uavland.simulation import (
     CONTACT_PROXIMITY_M,
@@ -79,14 +82,22 @@ SETTLE_MUJOCO_S = 1.0
 
 
 # ----------------------------------------------------------------------------- uavland set-up
-def build_uavland(dt: float) -> tuple[ul.Vehicle, Any, Simulation, np.ndarray]:
+def build_uavland(
+    dt: float, dynamics: str = "compiled"
+) -> tuple[ul.Vehicle, Any, Simulation, np.ndarray]:
     """The paper's UAV adapted to flat ground: vehicle, adaptation, simulation, touching q."""
     vehicle = ul.Vehicle.paper()
     terrain = ul.Flat()
     adaptation = ul.adapt(vehicle, terrain)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        sim = Simulation(vehicle, terrain, dt=dt, targets=adaptation.motor_targets(vehicle))
+        sim = Simulation(
+            vehicle,
+            terrain,
+            dt=dt,
+            targets=adaptation.motor_targets(vehicle),
+            dynamics=dynamics,
+        )
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     q0 = adaptation.configuration(vehicle)
@@ -389,6 +400,13 @@ def time_mujoco_nstep(mj: MuJoCoBench, n: int) -> float:
 
 
 @nb.njit(cache=False)
+def _aba_loop(q, v, tau, a, ints, reals, work, n):  # type: ignore[no-untyped-def]
+    """n compiled ABA calls in a compiled loop (no dispatch per call)."""
+    for _ in range(n):
+        compiled.aba_world(q, v, tau, a, ints, reals, work)
+
+
+@nb.njit(cache=False)
 def _noop_kernel(q, v, a, tau, ints, reals, work, dt, advance):
     """Same signature as step_kernel, no work: the cost of crossing into numba."""
     return 0
@@ -407,6 +425,33 @@ def profile_pieces(
     step = K.step_kernel
     out: dict[str, float] = {}
 
+    step(qq, vv, zero, tau, ints, reals, work, dt, False)
+    # The compiled path: n steps in one call (ABA + kernel), and its ABA alone.
+    packed = np.concatenate([qq, vv, tau])
+    acc = np.zeros(model.nv)
+    work_copy = work.copy()
+    compiled.advance(packed, acc, ints, reals, work_copy, 10)  # compile / warm
+    packed = np.concatenate([qq, vv, tau])
+    step(
+        packed[: model.nq],
+        packed[model.nq : model.nq + model.nv],
+        zero,
+        packed[model.nq + model.nv :],
+        ints,
+        reals,
+        work_copy,
+        dt,
+        False,
+    )
+    t0 = time.perf_counter()
+    failed = compiled.advance(packed, acc, ints, reals, work_copy, n)
+    out["compiled_advance"] = (time.perf_counter() - t0) / n * 1e6
+    if failed:
+        raise RuntimeError("the compiled block diverged while profiled")
+    _aba_loop(qq, vv, tau, acc, ints, reals, work_copy, 10)
+    t0 = time.perf_counter()
+    _aba_loop(qq, vv, tau, acc, ints, reals, work_copy, n)
+    out["compiled_aba"] = (time.perf_counter() - t0) / n * 1e6
     step(qq, vv, zero, tau, ints, reals, work, dt, False)
     # The kernel with advance=True and a = 0: all of its work (v stays, q moves by dt v ~ 0).
     t0 = time.perf_counter()
@@ -457,21 +502,6 @@ def profile_pieces(
             bool(np.any(cout[:, depth] > -CONTACT_PROXIMITY_M))
         out["proximity_test_call"] = (time.perf_counter() - t0) / nr * 1e6
 
-    # run()'s per-step bookkeeping without the calls: the two modulo tests, k += 1, status.
-    status = K.STATUS_OK
-    n_steps = n
-    k = 0
-    t0 = time.perf_counter()
-    while True:
-        if k % log_every == 0 or k == n_steps:
-            if k == n_steps:
-                break
-        if k % refresh_every == 0:
-            pass
-        k += 1
-        if status != K.STATUS_OK:
-            raise RuntimeError("unreachable")
-    out["run_bookkeeping"] = (time.perf_counter() - t0) / n * 1e6
     return out
 
 
@@ -502,6 +532,7 @@ def main(argv: list[str] | None = None) -> int:
     started = now_iso()
     machine, vers = machine_info(), versions()
     vehicle, _, sim, q0 = build_uavland(dt)
+    sim_pin = build_uavland(dt, dynamics="pinocchio")[2]
     q_st, v_st = standing_state(sim, q0)
     tau_st = np.zeros(sim.model.nv)
     zero = np.zeros(sim.model.nv)
@@ -540,7 +571,7 @@ def main(argv: list[str] | None = None) -> int:
             raise RuntimeError(f"the MuJoCo model's mass matrix differs from pin's: {c}")
     mj = mjs.get("mujoco")
 
-    blocks = ["aba", "run", "loop", *mjs]
+    blocks = ["aba", "run", "run_pin", "loop", *mjs]
     res: dict[str, list[float]] = {b: [] for b in blocks}
     res["mujoco_nstep"] = []
     pieces: dict[str, list[float]] = {}
@@ -556,6 +587,8 @@ def main(argv: list[str] | None = None) -> int:
                 got[b] = time_aba(sim, q_st, v_st, tau_st, n)
             elif b == "run":
                 got[b], run_info = time_run(sim, q0, n)
+            elif b == "run_pin":
+                got[b], _ = time_run(sim_pin, q0, n)
             elif b == "loop":
                 got[b] = time_loop(sim, loop_q, loop_v, n)
             else:
@@ -574,10 +607,11 @@ def main(argv: list[str] | None = None) -> int:
 
     per_round = {
         "run_over_aba": [r / a for r, a in zip(res["run"], res["aba"], strict=True)],
+        "run_pin_over_aba": [r / a for r, a in zip(res["run_pin"], res["aba"], strict=True)],
         "loop_over_aba": [r / a for r, a in zip(res["loop"], res["aba"], strict=True)],
     }
     for key in mjs:
-        for num in ("run", "loop"):
+        for num in ("run", "run_pin", "loop"):
             per_round[f"{num}_over_{key}"] = [
                 r / m for r, m in zip(res[num], res[key], strict=True)
             ]
@@ -591,13 +625,19 @@ def main(argv: list[str] | None = None) -> int:
     targets = {
         "run_over_aba": {"target": TARGET_VS_ABA, "ratio": r_aba},
         "run_over_mujoco": {"target": TARGET_VS_MUJOCO, "ratio": r_mj},
-        "loop_over_aba": {
-            "target": TARGET_VS_ABA,
-            "ratio": ratios["loop_over_aba"]["median"],
-            "informational": True,
-        },
     }
-    for key in ("loop_over_mujoco", "run_over_mujoco_fused", "loop_over_mujoco_fused"):
+    for key in ("run_pin_over_aba", "loop_over_aba"):
+        targets[key] = {
+            "target": TARGET_VS_ABA,
+            "ratio": ratios[key]["median"],
+            "informational": True,
+        }
+    for key in (
+        "run_pin_over_mujoco",
+        "loop_over_mujoco",
+        "run_over_mujoco_fused",
+        "loop_over_mujoco_fused",
+    ):
         if key in ratios:
             targets[key] = {
                 "target": TARGET_VS_MUJOCO,
@@ -610,18 +650,23 @@ def main(argv: list[str] | None = None) -> int:
             t["over_target_pct"] = 100.0 * (t["ratio"] / t["target"] - 1.0)
     med = {k: v["median"] for k, v in times.items()}
     pm = {k: summary(v)["median"] for k, v in pieces.items()}
+    # Where a step of the default (compiled) run() goes.
     profile = {
+        "compiled_aba": pm["compiled_aba"],
+        "step_kernel_compute": pm["compiled_advance"] - pm["compiled_aba"],
+        "refresh_amortised": pm.get("refresh_effective_masses_call", 0.0) / refresh_every,
+        "proximity_test_amortised": pm.get("proximity_test_call", 0.0) / refresh_every,
+    }
+    accounted = sum(profile.values())
+    profile["unattributed"] = med["run"] - accounted
+    profile["run_measured"] = med["run"]
+    # And of the pin.aba path's bare loop, for comparison.
+    profile_pin = {
         "pin_aba": med["aba"],
         "kernel_call": pm["kernel_call"],
         "of_which_numba_dispatch": pm["numba_dispatch_9_args"],
         "loop_glue": med["loop"] - med["aba"] - pm["kernel_call"],
-        "refresh_amortised": pm.get("refresh_effective_masses_call", 0.0) / refresh_every,
-        "proximity_test_amortised": pm.get("proximity_test_call", 0.0) / refresh_every,
-        "run_bookkeeping": pm["run_bookkeeping"],
     }
-    accounted = sum(v for k, v in profile.items() if not k.startswith("of_which"))
-    profile["unattributed"] = med["run"] - accounted
-    profile["run_measured"] = med["run"]
     budget = {
         "aba_target_us": TARGET_VS_ABA * med["aba"],
         "mujoco_target_us": TARGET_VS_MUJOCO * med["mujoco"] if "mujoco" in med else None,
@@ -673,7 +718,8 @@ def main(argv: list[str] | None = None) -> int:
     labels = [
         ("aba", "a.  pin.aba, lone call"),
         ("run", "b.  uavland Simulation.run (full step)"),
-        ("loop", "b'. uavland bare loop (aba + step_kernel)"),
+        ("run_pin", "b'. run, dynamics='pinocchio' (info)"),
+        ("loop", "b''. its bare loop, pin.aba + step_kernel"),
         ("mujoco", "c.  MuJoCo mj_step (Python loop)"),
         ("mujoco_nstep", "c'. MuJoCo mj_step(nstep=N) (C loop, info)"),
         ("mujoco_fused", "c''. MuJoCo mj_step, static bodies fused"),
@@ -689,7 +735,9 @@ def main(argv: list[str] | None = None) -> int:
     rlabels = [
         ("run_over_aba", "uavland run / aba"),
         ("run_over_mujoco", "uavland run / MuJoCo"),
+        ("run_pin_over_aba", "run pinocchio / aba (info)"),
         ("loop_over_aba", "bare loop / aba (info)"),
+        ("run_pin_over_mujoco", "run pinocchio / MuJoCo (info)"),
         ("loop_over_mujoco", "bare loop / MuJoCo (info)"),
         ("run_over_mujoco_fused", "uavland run / fused (info)"),
         ("loop_over_mujoco_fused", "bare loop / fused (info)"),
@@ -712,18 +760,16 @@ def main(argv: list[str] | None = None) -> int:
     if "refresh.point_jacobians" in pm:
         refresh_detail += f", point_jacobians {pm['refresh.point_jacobians']:.1f}"
     rows = [
-        ("pin.aba", profile["pin_aba"], ""),
+        ("compiled ABA (uavland.aba.aba_world)", profile["compiled_aba"], ""),
         (
-            "step_kernel call",
-            profile["kernel_call"],
-            f"numba dispatch of its 9 args alone: {profile['of_which_numba_dispatch']:.2f} us"
-            + (
-                f"; kinematics alone, as its own call: {pm['kernel.kinematics_call']:.2f} us"
+            "step kernel (compiled block - its ABA)",
+            profile["step_kernel_compute"],
+            (
+                f"kinematics alone, as its own call: {pm['kernel.kinematics_call']:.2f} us"
                 if "kernel.kinematics_call" in pm
                 else ""
             ),
         ),
-        ("loop glue (bare loop - aba - kernel)", profile["loop_glue"], ""),
         (
             f"effective-mass refresh, 1 per {refresh_every} steps",
             profile["refresh_amortised"],
@@ -734,12 +780,23 @@ def main(argv: list[str] | None = None) -> int:
             profile["proximity_test_amortised"],
             f"{pm.get('proximity_test_call', math.nan):.1f} us per call",
         ),
-        ("run() bookkeeping (modulo tests, status)", profile["run_bookkeeping"], ""),
-        ("unattributed (logging, caches, noise)", profile["unattributed"], ""),
+        ("unattributed (logging, block calls, noise)", profile["unattributed"], ""),
         ("= run() measured", profile["run_measured"], ""),
     ]
     lines += ["", "where one run() step goes (us/step, medians):"]
     for label, value, note in rows:
+        lines.append(f"  {label:<44}{value:7.2f}" + (f"   ({note})" if note else ""))
+    rows_pin = [
+        ("pin.aba", profile_pin["pin_aba"], ""),
+        (
+            "step_kernel call",
+            profile_pin["kernel_call"],
+            f"numba dispatch of its 9 args alone: {profile_pin['of_which_numba_dispatch']:.2f} us",
+        ),
+        ("loop glue (bare loop - aba - kernel)", profile_pin["loop_glue"], ""),
+    ]
+    lines += ["", "the pin.aba path's bare loop, for comparison (us/step, medians):"]
+    for label, value, note in rows_pin:
         lines.append(f"  {label:<44}{value:7.2f}" + (f"   ({note})" if note else ""))
     lines += [
         "",
@@ -772,6 +829,7 @@ def main(argv: list[str] | None = None) -> int:
                 "targets": targets,
                 "all_targets_pass": ok,
                 "profile_us_per_step": profile,
+                "profile_pin_path_us_per_step": profile_pin,
                 "pieces_us_per_call": {k: summary(v) for k, v in pieces.items()},
                 "budget_us": budget,
                 "checks": checks,

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+import pinocchio as pin
 import pytest
 
-from uavland.vehicle.model import Vehicle
+from uavland.vehicle.model import Footpad, Vehicle
 
 ASSETS = Path(__file__).resolve().parent / "assets"
 
@@ -40,3 +42,43 @@ def box4() -> Vehicle:
 def paper_vehicle() -> Vehicle:
     """The paper's UAV with its adaptive gear (built once: the URDF is generated)."""
     return Vehicle.paper()
+
+
+@pytest.fixture(scope="session")
+def every_joint_vehicle() -> Vehicle:
+    """A free-flying trunk and a tree of every joint kind the kernel takes, one foot.
+
+    Revolute and prismatic joints about coordinate axes and unaligned ones, rotated and
+    unrotated placements, random inertias, and a second branch off the trunk.
+    """
+    model = pin.Model()
+    rng = np.random.default_rng(3)
+
+    def inertia() -> pin.Inertia:
+        return pin.Inertia.Random()
+
+    root = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
+    model.appendBodyToJoint(root, inertia(), pin.SE3.Identity())
+    joints = [
+        pin.JointModelRX(),
+        pin.JointModelRY(),
+        pin.JointModelRZ(),
+        pin.JointModelRevoluteUnaligned(*(rng.normal(size=3) / np.linalg.norm([1, 1, 1]))),
+        pin.JointModelPX(),
+        pin.JointModelPY(),
+        pin.JointModelPZ(),
+        pin.JointModelPrismaticUnaligned(*(np.array([1.0, 2.0, -0.5]) / np.sqrt(5.25))),
+    ]
+    parent = root
+    for i, joint in enumerate(joints):
+        placement = pin.SE3.Random() if i % 2 else pin.SE3(np.eye(3), rng.normal(size=3))
+        # a second branch off the trunk halfway, so the tree is not a single chain
+        jparent = root if i == 4 else parent
+        parent = model.addJoint(jparent, joint, placement, f"j{i}")
+        model.appendBodyToJoint(parent, inertia(), pin.SE3.Identity())
+    model.lowerPositionLimit[7:] = -1.0  # [rad or m]
+    model.upperPositionLimit[7:] = 1.0
+    frame = model.addFrame(
+        pin.Frame("foot", parent, 0, pin.SE3(np.eye(3), np.array([0.0, 0.0, -0.1])), pin.OP_FRAME)
+    )
+    return Vehicle(model, name="synthetic", footpads=[Footpad("foot", int(frame), 0.02, 1)])

@@ -92,8 +92,21 @@ PRIM_WIDTH = 8
     R_TBASIS,
     R_GNN,
     R_WTT,
+    R_INERTIA,
+    R_ARMATURE,
+    R_GRAVITY,
+    W_IA,
+    W_PA,
+    W_SV,
+    W_SC,
+    W_SA,
+    W_S,
+    W_U,
+    W_DINV,
+    W_UU,
+    W_DROOT,
     HEADER_SIZE,
-) = range(60)
+) = range(73)
 
 # Parameter slots (offset from R_PARAMS).
 P_CK, P_CD, P_CHC, P_MUS, P_MUM, P_VM, P_VEPS, P_AK, P_AD, P_AF0, P_AKS, P_ADS, P_VMAX, P_DT = (
@@ -413,9 +426,11 @@ def kinematics(
             om[r3] = om[3 * p]
             om[r3 + 1] = om[3 * p + 1]
             om[r3 + 2] = om[3 * p + 2]
-            vel[r3] += wx * qd
-            vel[r3 + 1] += wy * qd
-            vel[r3 + 2] += wz * qd
+            # the origin slid by u qq, which the parent's rotation carries along too
+            ex, ey, ez = _cross(om[3 * p], om[3 * p + 1], om[3 * p + 2], wx * qq, wy * qq, wz * qq)
+            vel[r3] += wx * qd + ex
+            vel[r3 + 1] += wy * qd + ey
+            vel[r3 + 2] += wz * qd + ez
     # points of interest
     npt = ints[H_NPT]
     ptj = ints[ints[I_PTJOINT] : ints[I_PTJOINT] + npt]

@@ -37,6 +37,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from uavland import kernel as K
+from uavland.aba import advance as compiled_advance
 from uavland.errors import (
     ContactError,
     InitialPenetrationError,
@@ -94,11 +95,11 @@ def _joint_code(joint: pin.JointModel) -> tuple[int, NDArray[np.float64]]:
     if name.startswith("JointModelR") and name[-1] in axes and len(name) == len("JointModelRX"):
         return K.J_REVOLUTE, np.array(axes[name[-1]])
     if name == "JointModelRevoluteUnaligned":
-        return K.J_REVOLUTE, np.array(joint.axis, dtype=float)
+        return K.J_REVOLUTE, np.array(joint.extract().axis, dtype=float)
     if name.startswith("JointModelP") and name[-1] in axes and len(name) == len("JointModelPX"):
         return K.J_PRISMATIC, np.array(axes[name[-1]])
     if name == "JointModelPrismaticUnaligned":
-        return K.J_PRISMATIC, np.array(joint.axis, dtype=float)
+        return K.J_PRISMATIC, np.array(joint.extract().axis, dtype=float)
     raise ModelError(
         f"joint type {name} is not supported by the step kernel (free flyer, revolute and "
         "prismatic joints are)"
@@ -155,6 +156,8 @@ def pack_terrain(terrain: Terrain) -> tuple[NDArray[np.float64], Heightfield | N
 #: its position): a refresh is skipped while none of them moved by more than this [rad]
 #: since the last one, a relative change of the effective masses of the same order.
 REFRESH_ANGLE_TOLERANCE_RAD = 1e-3
+#: The forward-dynamics paths of :meth:`Simulation.run` (see :class:`Simulation`).
+DYNAMICS = ("compiled", "pinocchio")
 
 
 def _moved(q: NDArray[np.float64], reference: NDArray[np.float64]) -> bool:
@@ -210,6 +213,9 @@ class Simulation:
         targets: Motor joint targets: a vector over the vehicle's joints (``nq - 7`` values,
             e.g. ``Adaptation.motor_targets(vehicle)``); default the nominal pose.
         warn_stable_step: Warn when dt exceeds the estimated stable step.
+        dynamics: ``"compiled"`` (default): the forward dynamics by uavland's compiled ABA
+            (:mod:`uavland.aba`, tested against Pinocchio's), whole blocks of steps per call;
+            ``"pinocchio"``: ``pin.aba`` from Python at every step, the reference path.
     """
 
     def __init__(
@@ -220,8 +226,12 @@ class Simulation:
         dt: float = 2e-4,
         targets: ArrayLike | None = None,
         warn_stable_step: bool = True,
+        dynamics: str = "compiled",
     ) -> None:
         """Set up the compiled model (see the class docstring for the arguments)."""
+        if dynamics not in DYNAMICS:
+            raise ParameterError("dynamics", f"must be one of {DYNAMICS}, got {dynamics!r}")
+        self.dynamics = dynamics
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 0.0 < dt <= 0.01):
             raise ParameterError("dt", f"must be in (0, 0.01] [s], got {dt!r}")
         self.vehicle = vehicle
@@ -406,6 +416,31 @@ class Simulation:
         pk.reals(K.R_TBASIS, basis0)
         pk.reals(K.R_GNN, np.zeros(nc))
         pk.reals(K.R_WTT, np.zeros(4 * nc * nc))
+        # The compiled ABA (uavland.aba): body inertias (mass, centre of mass and rotational
+        # inertia about it, in the joint frame), the armature (with the servo damping's
+        # implicit part) and gravity; its scratch.
+        inertias = np.zeros((nj, 13))
+        for j in range(1, nj):
+            body = model.inertias[j]
+            inertias[j, 0] = body.mass
+            inertias[j, 1:4] = body.lever
+            inertias[j, 4:] = np.asarray(body.inertia).ravel()
+        pk.reals(K.R_INERTIA, inertias)
+        pk.reals(K.R_ARMATURE, np.asarray(model.armature, dtype=float))
+        pk.reals(K.R_GRAVITY, np.asarray(model.gravity.linear, dtype=float))
+        for slot, size in (
+            (K.W_IA, 36 * nj),
+            (K.W_PA, 6 * nj),
+            (K.W_SV, 6 * nj),
+            (K.W_SC, 6 * nj),
+            (K.W_SA, 6 * nj),
+            (K.W_S, 6 * model.nv),
+            (K.W_U, 6 * model.nv),
+            (K.W_DINV, model.nv),
+            (K.W_UU, model.nv),
+            (K.W_DROOT, 36),
+        ):
+            pk.work(slot, size)
         pk.work(K.W_ROT, 9 * nj)
         pk.work(K.W_POS, 3 * nj)
         pk.work(K.W_OMEGA, 3 * nj)
@@ -630,6 +665,8 @@ class Simulation:
         self._clear_effective_masses()
         step = K.step_packed
         aba = pin.aba
+        advance = compiled_advance
+        compiled = self.dynamics == "compiled"
         cout = self._cout
         radius = np.array([f.radius for f in self.vehicle.footpads])
         ints[K.H_ADVANCE] = 0
@@ -684,23 +721,33 @@ class Simulation:
                     self.refresh_effective_masses(q)
                     refreshed_at = q.copy()
                 next_refresh = k + refresh_every
-            # The hot loop: one ABA and one kernel call per step, up to the next log or refresh.
+            # The hot loop, up to the next log or refresh: one compiled call for the whole
+            # block (ABA and kernel), or pin.aba and one kernel call per step.
             block = min(next_log, next_refresh) - k
-            for i in range(block):
-                a = aba(model, data, q, v, tau)
-                status = step(packed, a, ints, reals, work)
-                if status:
-                    k += i + 1
-                    index = int(self._energy[K.E_BADINDEX])
-                    what = (
-                        "a non-finite value (NaN/Inf)"
-                        if status == K.STATUS_NONFINITE
-                        else (f"a runaway velocity (> {self.physics.max_speed:g})")
-                    )
-                    raise SimulationDiverged(
-                        f"simulation diverged at t = {t0 + k * dt:.6g} s (step {k}, dt = "
-                        f"{dt:g} s): {what} in {self._coordinate_name(index)}"
-                    )
+            if compiled:
+                failed = advance(packed, a, ints, reals, work, block)
+                status = int(energy[K.E_STATUS]) if failed else K.STATUS_OK
+                done = failed
+            else:
+                done = 0
+                for i in range(block):
+                    a = aba(model, data, q, v, tau)
+                    status = step(packed, a, ints, reals, work)
+                    if status:
+                        done = i + 1
+                        break
+            if status:
+                k += done
+                index = int(self._energy[K.E_BADINDEX])
+                what = (
+                    "a non-finite value (NaN/Inf)"
+                    if status == K.STATUS_NONFINITE
+                    else (f"a runaway velocity (> {self.physics.max_speed:g})")
+                )
+                raise SimulationDiverged(
+                    f"simulation diverged at t = {t0 + k * dt:.6g} s (step {k}, dt = "
+                    f"{dt:g} s): {what} in {self._coordinate_name(index)}"
+                )
             k += block
         wall = time.perf_counter() - wall
         s = slice(0, n_logged)

@@ -45,15 +45,17 @@ def _model_case(name: str, assets: Path, request: pytest.FixtureRequest) -> Vehi
         return request.getfixturevalue("paper_vehicle")
     if name == "ball":
         return Vehicle.from_urdf(assets / "ball.urdf", ["ball_contact"], 0.05)
+    if name == "every_joint":
+        return request.getfixturevalue("every_joint_vehicle")
     return Vehicle.from_urdf(
         assets / "quad_box.urdf", ["foot_fl", "foot_fr", "foot_hl", "foot_hr"], 0.01
     )
 
 
-@pytest.fixture(scope="module", params=["paper", "ball", "quad_box"])
+@pytest.fixture(scope="module", params=["paper", "ball", "quad_box", "every_joint"])
 def case(request: pytest.FixtureRequest, assets: Path) -> tuple[Vehicle, Simulation]:
     vehicle = _model_case(request.param, assets, request)
-    return vehicle, Simulation(vehicle, Flat(), Physics())
+    return vehicle, Simulation(vehicle, Flat(), Physics(), warn_stable_step=False)
 
 
 def _point_frames(vehicle: Vehicle, sim: Simulation) -> list[int]:

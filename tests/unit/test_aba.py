@@ -1,0 +1,138 @@
+"""The compiled articulated-body algorithm (uavland.aba) against ``pin.aba``, which it replaces.
+
+Checked on every model kind the simulation takes: the paper's UAV with its servos (armature
+carries the implicit servo damping), with its motors locked (a reduced model), the conventional
+gear, the test assets, example-robot-data's quadrupeds, and a synthetic tree holding every joint
+type the kernel accepts (revolute and prismatic, about coordinate axes and unaligned ones, with
+rotated joint placements). Then whole runs of both dynamics paths are compared.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from uavland import aba as compiled
+from uavland import kernel as K
+from uavland.actuators import ServoParams
+from uavland.errors import ModelError, ParameterError, SimulationDiverged
+from uavland.gear import adapt
+from uavland.physics import Physics
+from uavland.robots import quadruped_urdf
+from uavland.scenarios import touchdown_state
+from uavland.simulation import Simulation
+from uavland.terrain import Flat, Slope, Step
+from uavland.vehicle.model import Vehicle
+
+N_STATES = 30
+RNG_SEED = 7
+# The two ABAs do the same O(n) passes in different frames (Pinocchio's local joint frames,
+# uavland's world frame), so they differ by the roundoff of composing a dozen 6x6 operations
+# on O(10) inertias and O(1) lever arms: 2e-13 of max |a| is seen; 1e-10 leaves a margin of
+# several hundred and still catches any wrong term (a missing bias or armature term is O(1)).
+ABA_REL_TOL = 1e-10
+# Whole runs: the per-step difference above is amplified by the stiff contacts over thousands
+# of steps; 1.5e-11 m/s is seen after a second of landing; 1e-8 bounds it with that margin.
+RUN_TOL = 1e-8
+
+
+def _cases(name: str, request: pytest.FixtureRequest, assets: Path) -> Simulation:
+    paper = request.getfixturevalue("paper_vehicle")
+    if name == "paper_servo":
+        return Simulation(paper, Flat(), Physics.paper())
+    if name == "paper_locked":
+        return Simulation(paper, Flat(), Physics(servo=ServoParams(mode="locked")))
+    if name == "conventional":
+        return Simulation(Vehicle.conventional(), Flat(), Physics.paper())
+    if name == "quad_box":
+        feet = ["foot_fl", "foot_fr", "foot_hl", "foot_hr"]
+        return Simulation(Vehicle.from_urdf(assets / "quad_box.urdf", feet, 0.01), Flat())
+    if name == "synthetic":
+        vehicle = request.getfixturevalue("every_joint_vehicle")
+        return Simulation(vehicle, Flat(), warn_stable_step=False)
+    try:
+        path, feet = quadruped_urdf(name)
+    except ModelError as exc:
+        pytest.skip(str(exc))
+    return Simulation(Vehicle.from_urdf(path, feet, 0.02), Flat(), warn_stable_step=False)
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["paper_servo", "paper_locked", "conventional", "quad_box", "synthetic", "solo12", "anymal"],
+)
+def test_compiled_aba_equals_pinocchio(
+    name: str, request: pytest.FixtureRequest, assets: Path
+) -> None:
+    sim = _cases(name, request, assets)
+    model, data = sim.model, sim.data
+    if name == "paper_servo":
+        assert np.max(model.armature) > 0.0  # the implicit servo damping is exercised
+    rng = np.random.default_rng(RNG_SEED)
+    a = np.zeros(model.nv)
+    worst = 0.0
+    for _ in range(N_STATES):
+        q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+        v = rng.normal(size=model.nv) * 2.0
+        tau = rng.normal(size=model.nv) * 20.0
+        K.kinematics(q, v, sim._ints, sim._reals, sim._work)
+        compiled.aba_world(q, v, tau, a, sim._ints, sim._reals, sim._work)
+        ref = pin.aba(model, data, q, v, tau)
+        worst = max(worst, float(np.max(np.abs(a - ref)) / max(1.0, np.max(np.abs(ref)))))
+    assert worst < ABA_REL_TOL, f"max relative difference {worst:.3g}"
+
+
+@pytest.mark.parametrize(
+    ("terrain", "vy"),
+    [(Step(step_height=0.05), 0.0), (Slope(angle_deg=10.0), -0.2), (Flat(), 1.5)],
+)
+def test_both_dynamics_paths_give_the_same_landing(
+    paper_vehicle: Vehicle, terrain: Step | Slope | Flat, vy: float
+) -> None:
+    state, targets = touchdown_state(paper_vehicle, terrain, vz=1.5, vy=vy, start="drop")
+    runs = {}
+    for dynamics in ("compiled", "pinocchio"):
+        sim = Simulation(
+            paper_vehicle, terrain, Physics.paper(), targets=targets, dynamics=dynamics
+        )
+        runs[dynamics] = sim.run(state, 0.6)
+    a, b = runs["compiled"], runs["pinocchio"]
+    assert a.time.shape == b.time.shape
+    assert np.max(np.abs(a.q - b.q)) < RUN_TOL
+    assert np.max(np.abs(a.v - b.v)) < RUN_TOL
+    # the contact forces (up to 2.6 kN) to the same relative bound
+    fa, fb = a.contact[:, :, K.C_FN], b.contact[:, :, K.C_FN]
+    assert np.max(np.abs(fa - fb)) < RUN_TOL * np.max(np.abs(fb))
+    assert np.max(fb) > 1000.0  # a real landing was compared [N]
+
+
+def test_both_paths_report_a_divergence_alike(paper_vehicle: Vehicle) -> None:
+    adaptation = adapt(paper_vehicle, Flat())
+    q = adaptation.configuration(paper_vehicle)
+    q[2] += 0.01
+    v = np.zeros(paper_vehicle.nv)
+    v[2] = -1.0
+    stiff = Physics(contact=Physics().contact.__class__(stiffness=2e13))
+    messages = []
+    for dynamics in ("compiled", "pinocchio"):
+        with pytest.warns(Warning):
+            sim = Simulation(
+                paper_vehicle,
+                Flat(),
+                stiff,
+                targets=adaptation.motor_targets(paper_vehicle),
+                dynamics=dynamics,
+            )
+        with pytest.raises(SimulationDiverged) as info:
+            sim.run((q, v), 0.2)
+        messages.append(str(info.value))
+    assert messages[0] == messages[1]
+    assert "step" in messages[0] and "t = " in messages[0]
+
+
+def test_unknown_dynamics_is_refused(paper_vehicle: Vehicle) -> None:
+    with pytest.raises(ParameterError, match="dynamics"):
+        Simulation(paper_vehicle, Flat(), dynamics="mujoco")
