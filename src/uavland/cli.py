@@ -149,7 +149,12 @@ def _cmd_drop(args: argparse.Namespace) -> int:
     if args.html:
         from uavland.viz.meshcat import Replay
 
-        replay = Replay(result.trajectory, vehicle=result.vehicle, terrain=result.terrain)
+        replay = Replay(
+            result.trajectory,
+            vehicle=result.vehicle,
+            terrain=result.terrain,
+            stride=args.html_stride,
+        )
         html_path = replay.save_html(args.html)
         if not args.json:
             print(f"replay: {html_path}")
@@ -187,7 +192,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     from uavland.viz.meshcat import Replay, import_meshcat, wait_for_interrupt
 
     import_meshcat()
-    replay = Replay.from_file(args.trajectory)
+    replay = Replay.from_file(
+        args.trajectory, stride=args.stride, speed=args.speed, forces=not args.no_forces
+    )
     html = args.html
     if html is None and not args.open:
         html = args.trajectory.with_suffix(".html")
@@ -255,6 +262,17 @@ def _pair(name: str, text: str) -> tuple[float, float]:
     return values[0], values[1]
 
 
+def _positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``uavland`` command."""
     parser = _Parser(
@@ -299,6 +317,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--save", type=Path, help="save the trajectory (.npz)")
     p.add_argument("--plot", type=Path, help="save Figure 7-style curves (.png, .pdf)")
     p.add_argument("--html", type=Path, help="save a browser replay (self-contained .html)")
+    p.add_argument(
+        "--html-stride",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="animate every N-th logged sample in the --html replay (a smaller page; default 1)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_drop)
 
@@ -308,6 +333,20 @@ def build_parser() -> argparse.ArgumentParser:
         "--html", type=Path, help="write a self-contained .html file (default: next to the .npz)"
     )
     p.add_argument("--open", action="store_true", help="start a Meshcat server and print its URL")
+    p.add_argument(
+        "--stride",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="animate every N-th logged sample: N times fewer keyframes (default 1)",
+    )
+    p.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        help="playback speed: 1 real time, 0.1 ten times slower (default 1)",
+    )
+    p.add_argument("--no-forces", action="store_true", help="do not draw the contact forces")
     p.set_defaults(func=_cmd_replay)
 
     p = sub.add_parser("calibrate", help="fit the unknown parameters to the paper's fitting set")

@@ -491,6 +491,37 @@ def test_cli_replay_html(saved: Path, tmp_path: Path, capsys: pytest.CaptureFixt
     assert target.is_file()
 
 
+def test_cli_replay_stride_speed_and_forces(
+    saved: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    full, thin = tmp_path / "full.html", tmp_path / "thin.html"
+    assert main(["replay", str(saved), "--html", str(full)]) == EXIT_OK
+    args = ["--stride", "10", "--speed", "0.5", "--no-forces", "--html", str(thin)]
+    assert main(["replay", str(saved), *args]) == EXIT_OK
+    capsys.readouterr()
+    clips_full = _clips(_commands(full.read_text()))
+    clips_thin = _clips(_commands(thin.read_text()))
+    n = len(Trajectory.load(saved))
+    expected = len(range(0, n, 10)) + (0 if (n - 1) % 10 == 0 else 1)  # the last one always
+    body = next(iter(k for k in clips_thin if "/forces/" not in k))
+    assert len(_track(clips_thin[body], "position")) == expected
+    assert clips_thin[body]["fps"] == pytest.approx(0.5 * clips_full[body]["fps"])
+    assert not any("/forces/" in k for k in clips_thin)
+    assert any("/forces/" in k for k in clips_full)
+    # ten times fewer keyframes; the viewer's bundle (~0.9 MB) is in both pages
+    assert thin.stat().st_size < full.stat().st_size
+
+
+@pytest.mark.parametrize("stride", ["0", "-2", "x"])
+def test_cli_replay_refuses_a_bad_stride(
+    saved: Path, stride: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["replay", str(saved), "--stride", stride])
+    assert info.value.code == EXIT_BAD_INPUT
+    assert "--stride" in capsys.readouterr().err
+
+
 def test_cli_replay_open_prints_the_url(
     saved: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
