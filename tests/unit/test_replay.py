@@ -602,6 +602,10 @@ def test_cli_drop_html(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> No
     assert len(_track(clip, "position")) == N_SAMPLES
     assert main(argv) == EXIT_OK
     assert f"replay: {target}" in capsys.readouterr().out
+    assert main([*argv, "--html-stride", "4"]) == EXIT_OK
+    clip = _clips(_commands(target.read_text()))[f"{ROOT_PATH}/vehicle/root_joint"]
+    expected = len(range(0, N_SAMPLES, 4)) + (0 if (N_SAMPLES - 1) % 4 == 0 else 1)
+    assert len(_track(clip, "position")) == expected
 
 
 # ------------------------------------------------------------------------------------------
