@@ -90,6 +90,7 @@ def boundary_at_slope(
     vy_max: float = 15.0,
     resolution: float = BOUNDARY_RESOLUTION_MPS,
     scan: float = BOUNDARY_SCAN_MPS,
+    gear: str = "adaptive",
 ) -> float | None:
     """The first stable-to-overturned transition from vy = 0 towards ``sign`` [m/s].
 
@@ -102,11 +103,11 @@ def boundary_at_slope(
     stable_vy = 0.0
     vy = scan
     while vy <= vy_max + 1e-12:
-        if not landing_is_stable(vehicle, slope_deg, sign * vy, physics):
+        if not landing_is_stable(vehicle, slope_deg, sign * vy, physics, gear=gear):
             lo, hi = stable_vy, vy
             while hi - lo > resolution:
                 mid = 0.5 * (lo + hi)
-                if landing_is_stable(vehicle, slope_deg, sign * mid, physics):
+                if landing_is_stable(vehicle, slope_deg, sign * mid, physics, gear=gear):
                     lo = mid
                 else:
                     hi = mid

@@ -252,6 +252,70 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    import csv
+
+    from uavland.sensitivity import boundary_sensitivity, format_sensitivity, parse_variation
+
+    variations: dict[str, list[float]] = {}
+    for text in args.vary:
+        name, values = parse_variation(text)
+        variations.setdefault(name, []).extend(values)
+
+    def show(row: Any) -> None:
+        found = "none" if row.boundary_mps is None else f"{row.boundary_mps:+.3f} m/s"
+        what = "baseline" if row.parameter is None else f"{row.parameter} = {row.value:g}"
+        print(f"  {what}: {found} ({row.wall_time_s:.1f} s)", file=sys.stderr, flush=True)
+
+    baseline: dict[str, float] = {}
+    for text in args.set:
+        name, values = parse_variation(text)
+        if len(values) != 1:
+            raise ParameterError(name, f"--set takes one value, got {len(values)}")
+        baseline[name] = values[0]
+    rows = boundary_sensitivity(
+        variations,
+        baseline=baseline,
+        slope_deg=args.slope,
+        sign=-1 if args.negative else 1,
+        gear=args.gear,
+        vy_max=args.vy_max,
+        resolution=args.resolution,
+        workers=args.workers,
+        progress=None if args.json else show,
+    )
+    if args.csv:
+        args.csv.parent.mkdir(parents=True, exist_ok=True)
+        with args.csv.open("w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["parameter", "value", "boundary_mps", "adjusted", "wall_time_s"])
+            for row in rows:
+                writer.writerow(
+                    [
+                        row.parameter or "",
+                        "" if row.value is None else row.value,
+                        "" if row.boundary_mps is None else row.boundary_mps,
+                        ";".join(f"{k}={v:g}" for k, v in row.adjusted.items()),
+                        f"{row.wall_time_s:.3f}",
+                    ]
+                )
+    if args.json:
+        _emit_json(
+            {
+                "slope_deg": args.slope,
+                "baseline": baseline,
+                "sign": -1 if args.negative else 1,
+                "gear": args.gear,
+                "vy_max_mps": args.vy_max,
+                "resolution_mps": args.resolution,
+                "rows": [row.to_dict() for row in rows],
+            }
+        )
+        return EXIT_OK
+    print(format_sensitivity(rows, args.vy_max, baseline))
+    return EXIT_OK
+
+
 def _pair(name: str, text: str) -> tuple[float, float]:
     try:
         values = tuple(float(v) for v in text.split(","))
@@ -361,6 +425,41 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser(
+        "sensitivity",
+        help="the stability boundary at one slope, each parameter varied from the baseline",
+    )
+    p.add_argument(
+        "--vary",
+        action="append",
+        required=True,
+        metavar="NAME=V1,V2,...",
+        help="a parameter (vehicle.<field>, friction.<field>, contact.<field>, absorber.<field>, "
+        "servo.<field> or gravity) and its values; repeat for more parameters",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=V",
+        help="set a parameter on the baseline first (the same names); repeat for more",
+    )
+    p.add_argument("--slope", type=float, default=0.0, help="slope [deg] (default 0)")
+    p.add_argument(
+        "--negative", action="store_true", help="the boundary at negative vy (default positive)"
+    )
+    p.add_argument("--gear", choices=("adaptive", "conventional"), default="adaptive")
+    p.add_argument(
+        "--vy-max", type=float, default=6.0, help="highest |vy| searched [m/s] (default 6)"
+    )
+    p.add_argument(
+        "--resolution", type=float, default=0.01, help="bisection resolution [m/s] (0.01)"
+    )
+    p.add_argument("--workers", type=_positive_int, help="worker processes (default: all cores)")
+    p.add_argument("--csv", type=Path, help="also write the rows as CSV")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_sensitivity)
     _add_sweep_commands(sub)
     return parser
 

@@ -15,7 +15,7 @@ def test_boundary_bisection_finds_a_known_threshold(
 ) -> None:
     calls: list[float] = []
 
-    def stable(vehicle: object, slope: float, vy: float, physics: Physics) -> bool:
+    def stable(vehicle: object, slope: float, vy: float, physics: Physics, **_: object) -> bool:
         calls.append(vy)
         return abs(vy) < threshold
 

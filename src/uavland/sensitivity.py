@@ -1,0 +1,337 @@
+"""How the stability boundary at one slope depends on the physical parameters, one at a time.
+
+A gear designer's question ("what does a stiffer absorber, or a higher centre of mass, do to
+the speed at which the vehicle tips over?") and the calibration's diagnostic (which unknown
+could bring the boundary to the paper's figure?). :func:`boundary_sensitivity` varies each
+named parameter over its values, every other parameter at its baseline, and finds the first
+stable-to-overturned transition from vy = 0 (:func:`uavland.calibration.boundary_at_slope`:
+a coarse scan, then a bisection) for each variation, in parallel worker processes.
+
+Parameters are named ``group.field``:
+
+* ``vehicle.<field>``: a :class:`~uavland.vehicle.params.VehicleParams` field (the paper's
+  UAV rebuilt with it, e.g. ``vehicle.fuselage_com_z``);
+* ``contact.<field>``, ``friction.<field>``, ``absorber.<field>``, ``servo.<field>``: a field
+  of that group of :class:`~uavland.physics.Physics`; ``gravity``.
+
+Two couplings keep a variation valid, and are reported with it: varying ``friction.mu_s``
+keeps the baseline's ratio mu_m / mu_s (the Stribeck drop scales with the level), and an
+``absorber.stiffness`` at or above the end stops' rate raises ``absorber.stop_stiffness`` to
+100 times the new rate. Any other invalid value raises :class:`~uavland.errors.ParameterError`
+naming the parameter, before anything runs.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import math
+import multiprocessing
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from uavland.errors import ParameterError, UavlandError
+from uavland.physics import Physics
+from uavland.sweep.executors import default_workers
+from uavland.sweep.tasks import physics_dict, physics_from_dict
+from uavland.vehicle.params import VehicleParams
+
+#: Parameter groups of :class:`Physics` that a variation may name.
+PHYSICS_GROUPS = ("contact", "friction", "absorber", "servo")
+#: Coarse scan step of each boundary search [m/s] (as the calibration's).
+SCAN_MPS = 0.25
+#: Default bisection resolution [m/s]: 1 cm/s, enough to rank parameters (the paper quotes
+#: 1 mm/s; pass resolution=1e-3 for that, at about 3 more landings per variation).
+RESOLUTION_MPS = 0.01
+#: Default highest horizontal speed searched [m/s].
+VY_MAX_MPS = 6.0
+#: The end stops' rate set when a varied absorber rate reaches theirs (times the rate).
+STOP_STIFFNESS_FACTOR = 100.0
+
+
+@dataclass(frozen=True)
+class Variation:
+    """One parameter at one value (``parameter`` None: the baseline).
+
+    Attributes:
+        parameter: ``group.field`` name, or None for the baseline.
+        value: The value given.
+        adjusted: Other parameters changed with it to keep the set valid (name -> value).
+        vehicle: The vehicle's parameters (a plain dict, :meth:`VehicleParams.to_dict`).
+        physics: The physics (a plain dict, :meth:`Physics.to_dict`).
+    """
+
+    parameter: str | None
+    value: float | None
+    adjusted: Mapping[str, float]
+    vehicle: Mapping[str, Any]
+    physics: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class SensitivityRow:
+    """The boundary found for one variation.
+
+    Attributes:
+        parameter: ``group.field`` (None: the baseline).
+        value: Its value.
+        boundary_mps: The first stable-to-overturned transition [m/s] (signed), or None when
+            every speed up to ``vy_max`` stays up.
+        adjusted: Parameters changed with it (see the module docstring).
+        wall_time_s: Wall time of its search [s].
+    """
+
+    parameter: str | None
+    value: float | None
+    boundary_mps: float | None
+    adjusted: Mapping[str, float]
+    wall_time_s: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dictionary (JSON-ready)."""
+        return {
+            "parameter": self.parameter,
+            "value": self.value,
+            "boundary_mps": self.boundary_mps,
+            "adjusted": dict(self.adjusted),
+            "wall_time_s": self.wall_time_s,
+        }
+
+
+def parse_variation(text: str) -> tuple[str, list[float]]:
+    """``"friction.mu_s=0.6,1,2"`` -> ``("friction.mu_s", [0.6, 1.0, 2.0])``.
+
+    Raises:
+        ParameterError: Not ``NAME=V1,V2,...`` with finite numbers.
+    """
+    name, sep, values = text.partition("=")
+    name = name.strip()
+    if not sep or not name or not values.strip():
+        raise ParameterError("--vary", f"must be NAME=V1,V2,..., got {text!r}")
+    out = []
+    for item in values.split(","):
+        try:
+            value = float(item)
+        except ValueError:
+            raise ParameterError(name, f"values must be numbers, got {item.strip()!r}") from None
+        if not math.isfinite(value):
+            raise ParameterError(name, f"values must be finite, got {item.strip()!r}")
+        out.append(value)
+    return name, out
+
+
+def make_variation(
+    parameter: str | None,
+    value: float | None,
+    vehicle: VehicleParams,
+    physics: Physics,
+) -> Variation:
+    """The vehicle and physics of one variation from the baseline (validated).
+
+    Raises:
+        ParameterError: An unknown parameter, or a value its class refuses.
+    """
+    if parameter is None or value is None:
+        return Variation(None, None, {}, vehicle.to_dict(), physics.to_dict())
+    vehicle, physics, adjusted = apply_parameter(parameter, value, vehicle, physics)
+    return Variation(parameter, value, adjusted, vehicle.to_dict(), physics.to_dict())
+
+
+def apply_parameter(
+    parameter: str, value: float, vehicle: VehicleParams, physics: Physics
+) -> tuple[VehicleParams, Physics, dict[str, float]]:
+    """(vehicle, physics, adjusted) with one parameter set (see the module docstring).
+
+    Raises:
+        ParameterError: An unknown parameter, or a value its class refuses.
+    """
+    adjusted: dict[str, float] = {}
+    group, _, name = parameter.partition(".")
+    if parameter == "gravity":
+        physics = physics.replace(gravity=value)
+    elif group == "vehicle" and name:
+        vehicle = _replaced(vehicle, parameter, name, {name: value})
+    elif group in PHYSICS_GROUPS and name:
+        params = getattr(physics, group)
+        changes: dict[str, Any] = {name: value}
+        if group == "friction" and name == "mu_s":
+            ratio = params.mu_m / params.mu_s if params.mu_s > 0 else 1.0
+            changes["mu_m"] = ratio * value
+            adjusted["friction.mu_m"] = changes["mu_m"]
+        if group == "absorber" and name == "stiffness" and value >= params.stop_stiffness:
+            changes["stop_stiffness"] = STOP_STIFFNESS_FACTOR * value
+            adjusted["absorber.stop_stiffness"] = changes["stop_stiffness"]
+        physics = physics.replace(**{group: _replaced(params, parameter, name, changes)})
+    else:
+        raise ParameterError(
+            parameter,
+            "must be vehicle.<field>, contact.<field>, friction.<field>, absorber.<field>, "
+            "servo.<field> or gravity",
+        )
+    return vehicle, physics, adjusted
+
+
+def _replaced(params: Any, parameter: str, name: str, changes: dict[str, Any]) -> Any:
+    """A copy of a parameter dataclass with a number field (and its couplings) changed."""
+    fields = {f.name for f in dataclasses.fields(params)}
+    if name not in fields:
+        raise ParameterError(
+            parameter, f"is not a field of {type(params).__name__} (known: {sorted(fields)})"
+        )
+    current = getattr(params, name)
+    if isinstance(current, bool) or not isinstance(current, (int, float)):
+        raise ParameterError(parameter, f"is not a number (it is {current!r})")
+    try:
+        return dataclasses.replace(params, **changes)
+    except ParameterError as exc:
+        raise ParameterError(parameter, f"= {changes[name]:g} refused: {exc}") from exc
+
+
+def _search(
+    variation: Variation, settings: Mapping[str, Any]
+) -> tuple[float | None, float, str | None]:
+    """Worker: (boundary, wall time, error message) of one variation; never raises."""
+    from uavland.calibration import boundary_at_slope
+    from uavland.vehicle.model import Vehicle
+
+    start = time.perf_counter()
+    try:
+        vehicle = Vehicle.from_params(VehicleParams.from_dict(dict(variation.vehicle)))
+        boundary = boundary_at_slope(
+            vehicle,
+            settings["slope_deg"],
+            physics_from_dict(variation.physics),
+            sign=settings["sign"],
+            vy_max=settings["vy_max"],
+            resolution=settings["resolution"],
+            scan=settings["scan"],
+            gear=settings["gear"],
+        )
+    except (UavlandError, ValueError, ArithmeticError) as exc:
+        return None, time.perf_counter() - start, f"{type(exc).__name__}: {exc}"
+    return boundary, time.perf_counter() - start, None
+
+
+def boundary_sensitivity(
+    variations: Mapping[str, Sequence[float]],
+    *,
+    slope_deg: float = 0.0,
+    sign: int = 1,
+    gear: str = "adaptive",
+    vehicle: VehicleParams | None = None,
+    physics: Physics | None = None,
+    baseline: Mapping[str, float] | None = None,
+    vy_max: float = VY_MAX_MPS,
+    resolution: float = RESOLUTION_MPS,
+    scan: float = SCAN_MPS,
+    workers: int | None = None,
+    progress: Callable[[SensitivityRow], None] | None = None,
+) -> list[SensitivityRow]:
+    """The boundary at one slope for the baseline and each parameter at each of its values.
+
+    Args:
+        variations: ``group.field`` -> values (see the module docstring).
+        slope_deg: The slope [deg].
+        sign: +1 for the boundary at positive vy, -1 for the negative one.
+        gear: ``"adaptive"`` or ``"conventional"``.
+        vehicle: Baseline vehicle parameters (default the paper's UAV).
+        physics: Baseline physics (default :meth:`Physics.paper`).
+        baseline: Parameters set on that baseline first (``group.field`` -> value), for the
+            variations around another point (e.g. ``{"friction.mu_s": 1.2}``).
+        vy_max: Highest speed searched, abs(vy) [m/s].
+        resolution: Bisection resolution [m/s].
+        scan: Coarse scan step [m/s].
+        workers: Worker processes (default one per core; 1 runs in this process).
+        progress: Called with each row as it is found (in completion order).
+
+    Returns:
+        The rows, baseline first, then in the order of ``variations`` and their values.
+
+    Raises:
+        ParameterError: A bad parameter name or value, or bad settings; checked before any
+            simulation runs. A search that fails is reported as a ``UavlandError`` naming the
+            variation after the others finished.
+    """
+    if sign not in (1, -1):
+        raise ParameterError("sign", f"must be +1 or -1, got {sign!r}")
+    if gear not in ("adaptive", "conventional"):
+        raise ParameterError("gear", f"must be 'adaptive' or 'conventional', got {gear!r}")
+    for name, value, low in (("vy_max", vy_max, 0.0), ("resolution", resolution, 0.0)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > low):
+            raise ParameterError(name, f"must be > 0 [m/s], got {value!r}")
+    if not (math.isfinite(scan) and resolution < scan <= vy_max):
+        raise ParameterError("scan", f"must be in (resolution, vy_max] [m/s], got {scan!r}")
+    if not (math.isfinite(slope_deg) and 0.0 <= slope_deg < 90.0):
+        raise ParameterError("slope_deg", f"must be in [0, 90) [deg], got {slope_deg!r}")
+    if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
+        raise ParameterError("workers", f"must be an integer >= 1, got {workers!r}")
+    base_vehicle = vehicle if vehicle is not None else VehicleParams()
+    base_physics = physics if physics is not None else Physics.paper()
+    for parameter, value in (baseline or {}).items():
+        base_vehicle, base_physics, _ = apply_parameter(
+            parameter, float(value), base_vehicle, base_physics
+        )
+    physics_dict(base_physics)  # validates
+    todo = [make_variation(None, None, base_vehicle, base_physics)]
+    for parameter, values in variations.items():
+        if isinstance(values, (str, bytes)) or not len(values):
+            raise ParameterError(parameter, f"needs a list of values, got {values!r}")
+        for value in values:
+            todo.append(make_variation(parameter, float(value), base_vehicle, base_physics))
+    settings = {
+        "slope_deg": float(slope_deg),
+        "sign": sign,
+        "gear": gear,
+        "vy_max": float(vy_max),
+        "resolution": float(resolution),
+        "scan": float(scan),
+    }
+    n_workers = min(len(todo), int(workers) if workers is not None else default_workers())
+    rows: list[SensitivityRow | None] = [None] * len(todo)
+    errors: list[str] = []
+
+    def record(i: int, outcome: tuple[float | None, float, str | None]) -> None:
+        boundary, wall, error = outcome
+        v = todo[i]
+        if error is not None:
+            errors.append(f"{v.parameter or 'baseline'} = {v.value}: {error}")
+        row = SensitivityRow(v.parameter, v.value, boundary, dict(v.adjusted), wall)
+        rows[i] = row
+        if progress is not None and error is None:
+            progress(row)
+
+    if n_workers <= 1:
+        for i, v in enumerate(todo):
+            record(i, _search(v, settings))
+    else:
+        context = multiprocessing.get_context("forkserver")
+        with cf.ProcessPoolExecutor(max_workers=n_workers, mp_context=context) as pool:
+            futures = {pool.submit(_search, v, settings): i for i, v in enumerate(todo)}
+            for future in cf.as_completed(futures):
+                record(futures[future], future.result())
+    if errors:
+        raise UavlandError("the boundary search failed for " + "; ".join(errors))
+    return [row for row in rows if row is not None]
+
+
+def format_sensitivity(
+    rows: Sequence[SensitivityRow],
+    vy_max: float = VY_MAX_MPS,
+    baseline: Mapping[str, float] | None = None,
+) -> str:
+    """A plain-text table of the rows (``baseline``: the parameters set on it, if any)."""
+    lines = []
+    if baseline:
+        lines.append("baseline: " + ", ".join(f"{k} = {v:g}" for k, v in baseline.items()))
+    lines.append(f"{'parameter':<28}{'value':>12}{'boundary [m/s]':>18}  adjusted")
+    for row in rows:
+        name = row.parameter or "(baseline)"
+        value = "" if row.value is None else f"{row.value:g}"
+        found = (
+            f"{row.boundary_mps:+.3f}" if row.boundary_mps is not None else f"none <= {vy_max:g}"
+        )
+        extra = ", ".join(f"{k} = {v:g}" for k, v in row.adjusted.items())
+        lines.append(f"{name:<28}{value:>12}{found:>18}  {extra}")
+    return "\n".join(lines)
