@@ -9,6 +9,9 @@ The public API is re-exported here::
     result.metrics["peak_normal_force_n"]
 """
 
+import sys as _sys
+
+from uavland import _jitcache
 from uavland._version import __version__
 from uavland.absorber import AbsorberParams
 from uavland.actuators import ServoParams
@@ -26,7 +29,7 @@ from uavland.errors import (
 from uavland.gear import Adaptation, adapt, footpad_clearances, rest_on_terrain
 from uavland.physics import Physics
 from uavland.scenarios import LandingResult, drop_test, land, landing_case
-from uavland.simulation import Simulation, State
+from uavland.simulation import ServoCommand, Simulation, State
 from uavland.stability import stability_distance, stability_history
 from uavland.sweep import (
     BoundaryResult,
@@ -42,6 +45,9 @@ from uavland.terrain import Compound, Flat, Heightfield, Slope, Step, Terrain, p
 from uavland.trajectory import Trajectory
 from uavland.vehicle import LegGeometry, Vehicle, VehicleParams, save_urdf, write_urdf
 
+# Before any compiled function runs: drop numba's cached copies if a compiled module changed.
+_jitcache.refresh([_sys.modules[name] for name in _jitcache.COMPILED_MODULES])
+
 __all__ = [
     "AbsorberParams",
     "ContactParams",
@@ -49,6 +55,7 @@ __all__ = [
     "LandingResult",
     "Physics",
     "ServoParams",
+    "ServoCommand",
     "Simulation",
     "State",
     "Trajectory",
