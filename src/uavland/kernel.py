@@ -105,8 +105,9 @@ PRIM_WIDTH = 8
     W_DINV,
     W_UU,
     W_DROOT,
+    R_SFF,
     HEADER_SIZE,
-) = range(73)
+) = range(74)
 
 # Parameter slots (offset from R_PARAMS).
 P_CK, P_CD, P_CHC, P_MUS, P_MUM, P_VM, P_VEPS, P_AK, P_AD, P_AF0, P_AKS, P_ADS, P_VMAX, P_DT = (
@@ -1133,12 +1134,14 @@ def step_kernel(
     for i in range(nv):
         tau[i] = 0.0
     _generalized_forces(ints, reals, work, tau)
-    # ---- servos (explicit PD part; the damping's implicit part is in the armature)
+    # ---- servos (explicit PD part plus a feedforward torque, clamped; the damping's implicit
+    # part is in the armature)
     starget = reals[ints[R_STARGET] : ints[R_STARGET] + ns]
     skp = reals[ints[R_SKP] : ints[R_SKP] + ns]
     stmax = reals[ints[R_STMAX] : ints[R_STMAX] + ns]
+    sff = reals[ints[R_SFF] : ints[R_SFF] + ns]
     for k in range(ns):
-        t = skp[k] * (starget[k] - q[sq[k]]) - skd[k] * v[sv[k]]
+        t = skp[k] * (starget[k] - q[sq[k]]) - skd[k] * v[sv[k]] + sff[k]
         if t > stmax[k]:
             t = stmax[k]
         elif t < -stmax[k]:

@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from uavland.errors import ParameterError
 from uavland.gear import adapt, rest_on_terrain
 from uavland.physics import Physics
-from uavland.simulation import Simulation, State
+from uavland.simulation import CONTROL_RATE_HZ, Controller, Simulation, State
 from uavland.stability import StabilityHistory, stability_history
 from uavland.terrain import Terrain
 from uavland.trajectory import Trajectory
@@ -201,6 +201,8 @@ def land(
     log_rate: float = 1000.0,
     stop_on_overturn: bool = False,
     settle: bool = False,
+    controller: Controller | None = None,
+    control_rate: float = CONTROL_RATE_HZ,
 ) -> LandingResult:
     """Simulate one landing and evaluate the paper's criteria.
 
@@ -217,6 +219,10 @@ def land(
         log_rate: Logging rate [Hz].
         stop_on_overturn: Stop at the first sample whose stability distance is negative.
         settle: Stop once the vehicle has settled.
+        controller: A landing controller commanding the servos during the landing (see
+            :meth:`Simulation.run <uavland.simulation.Simulation.run>`); its ``reset(sim)``
+            method, if it has one, gets the simulation (servo names, adapted targets) first.
+        control_rate: The controller's rate [Hz].
     """
     if gear is None:
         gear = (
@@ -234,7 +240,15 @@ def land(
     if stop_on_overturn:
         stops.append(_overturn_stop(sim))
     wall = _time.perf_counter()
-    traj = sim.run(state, duration, log_rate=log_rate, stop=stops or None, settle=settle)
+    traj = sim.run(
+        state,
+        duration,
+        log_rate=log_rate,
+        stop=stops or None,
+        settle=settle,
+        controller=controller,
+        control_rate=control_rate,
+    )
     wall = _time.perf_counter() - wall
     history = stability_history(traj.time, traj.footpad_positions, traj.com)
     settings = {

@@ -64,6 +64,30 @@ CONTACT_PROXIMITY_M = 0.1
 STABLE_STEP_SAFETY = 0.5
 
 StopCondition = Callable[[float, NDArray[np.float64], NDArray[np.float64]], bool]
+#: Default rate of a controller's calls [Hz].
+CONTROL_RATE_HZ = 1000.0
+
+
+@dataclass(frozen=True, slots=True)
+class ServoCommand:
+    """What a controller returns: new servo targets, feedforward torques, or both.
+
+    Attributes:
+        targets: Joint targets [rad], one per servo (``Simulation.servo_joint_names``), or
+            None to keep the current ones.
+        torques: Feedforward torques [N m] added to each servo's PD torque before its torque
+            limit, or None to keep the current ones (zero at the start of a run).
+    """
+
+    targets: ArrayLike | None = None
+    torques: ArrayLike | None = None
+
+
+#: A landing controller: ``f(t, q, v)`` at the control rate, returning a :class:`ServoCommand`,
+#: an array (new targets), or None (no change).
+Controller = Callable[
+    [float, NDArray[np.float64], NDArray[np.float64]], "ServoCommand | ArrayLike | None"
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -281,6 +305,7 @@ class Simulation:
             self._q_map.append((base.joints[fj].idx_q, model.joints[j].idx_q, model.joints[j].nq))
             self._v_map.append((base.joints[fj].idx_v, model.joints[j].idx_v, model.joints[j].nv))
         self.servo_idx: list[tuple[int, int, float]] = []  # (model idx_q, model idx_v, target)
+        self.servo_joint_names: tuple[str, ...] = ()
         tmax = servo.torque_limit
         if tmax is None:
             tmax = vehicle.params.motor_torque_limit if vehicle.params else 1e9
@@ -297,6 +322,7 @@ class Simulation:
                 )
                 # Implicit servo damping: backward Euler of -Kd v through the armature.
                 model.armature[model.joints[mj].idx_v] += self.dt * servo.kd
+            self.servo_joint_names = tuple(str(base.names[j]) for j in motor_joint_ids)
         self.model = model
         self.data = model.createData()
 
@@ -400,6 +426,7 @@ class Simulation:
         pk.reals(K.R_SKP, [ph.servo.kp] * ns)
         pk.reals(K.R_SKD, [ph.servo.kd] * ns)
         pk.reals(K.R_STMAX, [self.torque_limit] * ns)
+        pk.reals(K.R_SFF, np.zeros(ns))
         pk.reals(K.R_PRIM, prims)
         if hf is not None:
             h[K.H_HFNX], h[K.H_HFNY] = hf.x.size, hf.y.size
@@ -468,9 +495,18 @@ class Simulation:
         self._ptpos = w[hi[K.W_PTPOS] : hi[K.W_PTPOS] + 3 * npt].reshape(npt, 3)
         self._ptvel = w[hi[K.W_PTVEL] : hi[K.W_PTVEL] + 3 * npt].reshape(npt, 3)
         self._ginv = self._reals[hi[K.R_GINV] : hi[K.R_GINV] + 9 * nc * nc].reshape(3 * nc, 3 * nc)
+        # The servo targets and feedforward torques a controller writes, and the torques.
+        self._starget = self._reals[hi[K.R_STARGET] : hi[K.R_STARGET] + ns]
+        self._sff = self._reals[hi[K.R_SFF] : hi[K.R_SFF] + ns]
+        self._stau = w[hi[K.W_STAU] : hi[K.W_STAU] + ns]
+        self._default_starget = self._starget.copy()
         self._jac = np.zeros((nc, 3, model.nv))
 
     # ------------------------------------------------------------------------ helpers
+    def servo_targets(self) -> NDArray[np.float64]:
+        """The servos' targets at the start of every run [rad] (order :attr:`servo_joint_names`)."""
+        return np.array(self._default_starget)
+
     def to_model_q(self, q_full: ArrayLike) -> NDArray[np.float64]:
         """A configuration of the vehicle's full model as one of this simulation's model."""
         return self._to_model("q", q_full, self.vehicle.nq, self.model.nq, self._q_map)
@@ -589,6 +625,8 @@ class Simulation:
         settle: bool = False,
         settle_speed: float = 1e-3,
         settle_time: float = 0.1,
+        controller: Controller | None = None,
+        control_rate: float = CONTROL_RATE_HZ,
     ) -> Trajectory:
         """Run from a state for a duration; return the logged trajectory.
 
@@ -603,14 +641,31 @@ class Simulation:
                 [m/s, rad/s] for ``settle_time`` [s].
             settle_speed: Settling threshold [m/s or rad/s].
             settle_time: How long the vehicle must stay below it [s].
+            controller: A landing controller ``f(t, q, v)``, called at ``control_rate`` from
+                the first step with read-only copies of the state (the vehicle's full model),
+                returning a :class:`ServoCommand`, an array of new servo targets [rad] (order:
+                :attr:`servo_joint_names`), or None for no change. A command holds until the
+                next call (zero-order hold) and acts from the step after the call: one step
+                of latency, as a real controller's. Every run starts from the simulation's
+                targets and zero feedforward torques; a controller with a ``reset(sim)``
+                method gets this simulation at the start of every run.
+            control_rate: Calls per second [Hz] (rounded to a whole number of steps).
 
         Raises:
             InitialPenetrationError: A footpad starts inside the terrain.
             SimulationDiverged: NaN/Inf or a runaway velocity (message: time, step, coords).
             ContactError: A footpad tunnelled deeper than its radius.
+            ParameterError: Bad arguments, or a controller's command that does not fit the
+                servos (wrong length, non-finite values; any command with no servos).
         """
         if not (math.isfinite(duration) and duration > 0.0):
             raise ParameterError("duration", f"must be > 0 [s], got {duration!r}")
+        if controller is not None and not callable(controller):
+            raise ParameterError("controller", f"must be callable f(t, q, v), got {controller!r}")
+        if not (isinstance(control_rate, (int, float)) and math.isfinite(control_rate)):
+            raise ParameterError("control_rate", f"must be > 0 [Hz], got {control_rate!r}")
+        if control_rate <= 0.0:
+            raise ParameterError("control_rate", f"must be > 0 [Hz], got {control_rate!r}")
         if not (math.isfinite(log_rate) and log_rate > 0.0):
             raise ParameterError("log_rate", f"must be > 0 [Hz], got {log_rate!r}")
         if isinstance(state, State):
@@ -646,6 +701,21 @@ class Simulation:
         log_a = np.empty((n_log, na, K.A_WIDTH))
         log_e = np.empty((n_log, K.E_WIDTH))
         log_p = np.empty((n_log, nc, 3))
+        ns = len(self.servo_idx)
+        log_st = np.empty((n_log, ns))
+        log_sg = np.empty((n_log, ns))
+        if controller is not None and ns == 0:
+            raise ParameterError(
+                "controller",
+                "this simulation has no servos to command (locked motors, or a vehicle without "
+                "legs)",
+            )
+        control_every = max(1, int(round(1.0 / (control_rate * dt))))
+        reset = getattr(controller, "reset", None)
+        if callable(reset):
+            reset(self)
+        self._starget[:] = self._default_starget  # every run starts from the same command
+        self._sff[:] = 0.0
         stops: list[StopCondition] = (
             [] if stop is None else ([stop] if callable(stop) else list(stop))
         )
@@ -680,6 +750,7 @@ class Simulation:
         energy = self._energy
         next_log = 0
         next_refresh = 0
+        next_control = 0 if controller is not None else n_steps + 1
         refreshed_at: NDArray[np.float64] | None = None
         while True:
             if k == next_log:
@@ -691,6 +762,8 @@ class Simulation:
                 log_a[n_logged] = self._aout
                 log_e[n_logged] = self._energy
                 log_p[n_logged] = self._ptpos[self._contact_points]
+                log_st[n_logged] = self._stau
+                log_sg[n_logged] = self._starget
                 n_logged += 1
                 next_log = min(k + log_every, n_steps)
                 if np.any(cout[:, K.C_DEPTH] > radius):
@@ -721,9 +794,12 @@ class Simulation:
                     self.refresh_effective_masses(q)
                     refreshed_at = q.copy()
                 next_refresh = k + refresh_every
-            # The hot loop, up to the next log or refresh: one compiled call for the whole
-            # block (ABA and kernel), or pin.aba and one kernel call per step.
-            block = min(next_log, next_refresh) - k
+            if k == next_control and controller is not None:
+                self._command(controller(t0 + k * dt, *self._read_only(q, v)), t0 + k * dt)
+                next_control = k + control_every
+            # The hot loop, up to the next log, refresh or control call: one compiled call for
+            # the whole block (ABA and kernel), or pin.aba and one kernel call per step.
+            block = min(next_log, next_refresh, next_control) - k
             if compiled:
                 failed = advance(packed, a, ints, reals, work, block)
                 status = int(energy[K.E_STATUS]) if failed else K.STATUS_OK
@@ -760,20 +836,60 @@ class Simulation:
             absorber=log_a[s].copy(),
             energy=log_e[s].copy(),
             footpad_positions=log_p[s].copy(),
+            servo_torque=log_st[s].copy(),
+            servo_target=log_sg[s].copy(),
             steps=k,
             wall_time=wall,
             stop_reason=reason,
         )
 
     @staticmethod
-    def _any_stop(
-        stops: Sequence[StopCondition], t: float, q: NDArray[np.float64], v: NDArray[np.float64]
-    ) -> bool:
-        """Ask the stop conditions, handing them read-only copies of the state."""
+    def _read_only(
+        q: NDArray[np.float64], v: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Read-only copies of the state, for callbacks."""
         qc, vc = q.copy(), v.copy()
         qc.setflags(write=False)
         vc.setflags(write=False)
+        return qc, vc
+
+    @classmethod
+    def _any_stop(
+        cls,
+        stops: Sequence[StopCondition],
+        t: float,
+        q: NDArray[np.float64],
+        v: NDArray[np.float64],
+    ) -> bool:
+        """Ask the stop conditions, handing them read-only copies of the state."""
+        qc, vc = cls._read_only(q, v)
         return any(f(t, qc, vc) for f in stops)
+
+    def _command(self, command: ServoCommand | ArrayLike | None, t: float) -> None:
+        """Apply a controller's command to the servo tables (validated)."""
+        if command is None:
+            return
+        if not isinstance(command, ServoCommand):
+            command = ServoCommand(targets=command)
+        ns = len(self.servo_idx)
+        for name, values, table in (
+            ("targets", command.targets, self._starget),
+            ("torques", command.torques, self._sff),
+        ):
+            if values is None:
+                continue
+            array = np.asarray(values, dtype=float)
+            if array.shape != (ns,):
+                raise ParameterError(
+                    "controller",
+                    f"returned {name} of shape {array.shape} at t = {t:.6g} s; expected "
+                    f"({ns},), one per servo {self.servo_joint_names}",
+                )
+            if not np.all(np.isfinite(array)):
+                raise ParameterError(
+                    "controller", f"returned non-finite {name} at t = {t:.6g} s: {array}"
+                )
+            table[:] = array
 
     def info(self) -> dict[str, Any]:
         """Setup summary (model size, dt, stable step and its cause)."""

@@ -4,6 +4,10 @@ Arrays are read-only. Angles: ``roll``, ``pitch``, ``yaw`` are uavland's Z-Y-X a
 base about the world axes; ``roll_deg`` is the paper's roll (about X_b = -x, so the negative of
 ``roll``), see :mod:`uavland.axes`.
 
+Servo logs (runs of this version): ``servo_torque`` [N m] is the torque each servo applies
+(after its limit) and ``servo_target`` [rad] its target, shape (n, n_servos), in the order of
+``meta["servo_joints"]``.
+
 Energy budget: ``kinetic + potential + contact_elastic + absorber_elastic + dissipated -
 servo_work`` is constant in exact arithmetic; ``energy_balance_error`` is its drift from the
 start, the integrator's error (first order in dt).
@@ -99,6 +103,9 @@ class Trajectory:
             k: logged[k]
             for k in ("time", "q", "v", "contact", "absorber", "energy", "footpad_positions")
         }
+        for k in ("servo_torque", "servo_target"):  # absent from files of older versions
+            if k in logged:
+                arrays[k] = logged[k]
         arrays.update(kinetic_energy=kinetic, potential_energy=potential, com=com)
         meta = {
             "dt_s": sim.dt,
@@ -112,6 +119,7 @@ class Trajectory:
             "total_mass_kg": sim.vehicle.total_mass,
             "footpads": [f.name for f in sim.vehicle.footpads],
             "joint_names": list(sim.model.names[2:]),
+            "servo_joints": list(sim.servo_joint_names),
             "nq": int(model.nq),
             "nv": int(model.nv),
             "locked": bool(sim.locked),
