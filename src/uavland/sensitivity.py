@@ -34,7 +34,7 @@ from typing import Any
 
 from uavland.errors import ParameterError, UavlandError
 from uavland.physics import Physics
-from uavland.sweep.executors import default_workers
+from uavland.sweep.executors import default_workers, workers_failed_to_start
 from uavland.sweep.tasks import physics_dict, physics_from_dict
 from uavland.vehicle.params import VehicleParams
 
@@ -309,8 +309,13 @@ def boundary_sensitivity(
         context = multiprocessing.get_context("forkserver")
         with cf.ProcessPoolExecutor(max_workers=n_workers, mp_context=context) as pool:
             futures = {pool.submit(_search, v, settings): i for i, v in enumerate(todo)}
-            for future in cf.as_completed(futures):
-                record(futures[future], future.result())
+            try:
+                for future in cf.as_completed(futures):
+                    record(futures[future], future.result())
+            except cf.process.BrokenProcessPool as exc:
+                if not any(row is not None for row in rows):
+                    raise workers_failed_to_start() from exc
+                raise UavlandError(f"a worker process died during the search: {exc}") from exc
     if errors:
         raise UavlandError("the boundary search failed for " + "; ".join(errors))
     return [row for row in rows if row is not None]
@@ -333,5 +338,5 @@ def format_sensitivity(
             f"{row.boundary_mps:+.3f}" if row.boundary_mps is not None else f"none <= {vy_max:g}"
         )
         extra = ", ".join(f"{k} = {v:g}" for k, v in row.adjusted.items())
-        lines.append(f"{name:<28}{value:>12}{found:>18}  {extra}")
+        lines.append(f"{name:<28}{value:>12}{found:>18}  {extra}".rstrip())
     return "\n".join(lines)

@@ -24,3 +24,21 @@ def test_example_runs(script: Path) -> None:
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip()  # it reports something
+
+
+UNGUARDED = """
+import uavland.sensitivity as s
+s.boundary_sensitivity({"friction.mu_s": [1.0]}, vy_max=0.5, scan=0.25, workers=2)
+"""
+
+
+def test_an_unguarded_script_gets_told_what_to_do(tmp_path: Path) -> None:
+    """Parallel work at a script's top level: the workers re-import the script and die; the
+    message names the cure instead of multiprocessing's BrokenProcessPool."""
+    script = tmp_path / "unguarded.py"
+    script.write_text(UNGUARDED)
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=TIMEOUT_S
+    )
+    assert done.returncode != 0
+    assert 'if __name__ == "__main__":' in done.stderr.strip().splitlines()[-1]

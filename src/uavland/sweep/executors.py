@@ -24,7 +24,7 @@ import os
 from abc import ABC, abstractmethod
 from typing import Any
 
-from uavland.errors import ParameterError
+from uavland.errors import ParameterError, UavlandError
 from uavland.sweep.tasks import Result, Task, execute, warm_up
 
 log = logging.getLogger("uavland.sweep")
@@ -91,6 +91,17 @@ class InlineExecutor(SweepExecutor):
         """Nothing to stop."""
 
 
+def workers_failed_to_start() -> UavlandError:
+    """The error for a process pool whose workers died at start-up, with the usual cause."""
+    return UavlandError(
+        "the worker processes could not start. Their usual cause: a script that starts parallel "
+        "work at its top level. Each worker imports the main script again (Python's "
+        "forkserver and spawn start methods), so guard the script's top level with "
+        "'if __name__ == \"__main__\":', or run in this process (executor='inline', "
+        "workers=1)"
+    )
+
+
 def _init_worker(warm: bool) -> None:
     if warm:
         warm_up()
@@ -134,7 +145,11 @@ class ProcessExecutor(SweepExecutor):
         )
         if self.warm:
             # Start every worker now (and wait for its warm-up), not on the first tasks.
-            list(pool.map(_ping, range(self.workers)))
+            try:
+                list(pool.map(_ping, range(self.workers)))
+            except cf.process.BrokenProcessPool as exc:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise workers_failed_to_start() from exc
         return pool
 
     def submit(self, task: Task, timeout: float | None) -> cf.Future[Result]:
