@@ -8,6 +8,7 @@ against the paper's published figures replaces them in :meth:`Physics.paper`.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
@@ -75,3 +76,32 @@ class Physics:
     def to_dict(self) -> dict[str, Any]:
         """Nested plain dictionary of all parameters."""
         return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Physics:
+        """Rebuild from :meth:`to_dict` (a missing group keeps its defaults).
+
+        Raises:
+            ParameterError: An unknown group or field, or a value its class refuses.
+        """
+        groups = {
+            "contact": ContactParams,
+            "friction": FrictionParams,
+            "absorber": AbsorberParams,
+            "servo": ServoParams,
+        }
+        known = set(groups) | {"gravity", "max_speed"}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ParameterError(unknown[0], f"is not a Physics field (known: {sorted(known)})")
+        kwargs: dict[str, Any] = {}
+        for name, kind in groups.items():
+            if name in data:
+                try:
+                    kwargs[name] = kind(**dict(data[name]))
+                except TypeError as exc:
+                    raise ParameterError(name, f"has an unknown field: {exc}") from exc
+        for name in ("gravity", "max_speed"):
+            if name in data:
+                kwargs[name] = float(data[name])
+        return cls(**kwargs)

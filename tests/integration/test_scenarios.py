@@ -123,9 +123,11 @@ def test_conventional_gear_is_less_stable_than_the_adaptive(slope_deg: float, vy
 
 @pytest.mark.xfail(
     strict=True,
-    reason="uncalibrated physics: the paper's conventional gear overturns in both landing "
-    "cases (at 1.8 s and 0.4 s); with uavland's starting parameters it rocks (up to 7 and "
-    "13 deg) but stays up. The calibration of issue 4 must reproduce the overturn.",
+    reason="the paper's conventional gear overturns in both landing cases (at 1.8 s and "
+    "0.4 s); uavland's rocks (up to 7 and 13 deg) but stays up with the calibrated physics. "
+    "Its flat-ground boundary is 4.26 m/s at mu_s = 2 and 3.45 m/s with the fuselage's centre "
+    "of mass 0.2 m higher (docs/validation.rst). This test flips to passing if a calibration "
+    "reproduces the overturns.",
 )
 @pytest.mark.parametrize(("slope_deg", "vy"), [(0.0, 1.5), (10.0, -0.2)])
 def test_conventional_gear_overturns_in_the_paper_cases(slope_deg: float, vy: float) -> None:

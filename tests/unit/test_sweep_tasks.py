@@ -165,3 +165,11 @@ def test_simulate_landing_classifies_the_adaptation_limit() -> None:
 def test_simulate_landing_timeout() -> None:
     outcome, metrics = simulate_landing(0.0, 0.0, timeout=1e-6)
     assert outcome == TIMEOUT
+
+
+def test_physics_from_dict_refuses_unknown_fields() -> None:
+    with pytest.raises(ParameterError, match="not a Physics field"):
+        Physics.from_dict({"wind": {}})
+    with pytest.raises(ParameterError, match="unknown field"):
+        Physics.from_dict({"friction": {"mu_q": 1.0}})
+    assert Physics.from_dict({"gravity": 3.7}) == Physics(gravity=3.7)

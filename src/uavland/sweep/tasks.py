@@ -31,9 +31,6 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 from uavland._version import __version__
-from uavland.absorber import AbsorberParams
-from uavland.actuators import ServoParams
-from uavland.contact import ContactParams, FrictionParams
 from uavland.errors import (
     AdaptationError,
     ParameterError,
@@ -95,28 +92,8 @@ def content_key(value: Any) -> str:
 
 # ----------------------------------------------------------------------------- parameters
 def physics_from_dict(data: Mapping[str, Any]) -> Physics:
-    """Rebuild a :class:`Physics` from :meth:`Physics.to_dict` (missing groups: defaults)."""
-    groups = {
-        "contact": ContactParams,
-        "friction": FrictionParams,
-        "absorber": AbsorberParams,
-        "servo": ServoParams,
-    }
-    known = set(groups) | {"gravity", "max_speed"}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise ParameterError(unknown[0], f"is not a Physics field (known: {sorted(known)})")
-    kwargs: dict[str, Any] = {}
-    for name, kind in groups.items():
-        if name in data:
-            try:
-                kwargs[name] = kind(**dict(data[name]))
-            except TypeError as exc:
-                raise ParameterError(name, f"has an unknown field: {exc}") from exc
-    for name in ("gravity", "max_speed"):
-        if name in data:
-            kwargs[name] = float(data[name])
-    return Physics(**kwargs)
+    """Rebuild a :class:`Physics` from :meth:`Physics.to_dict` (:meth:`Physics.from_dict`)."""
+    return Physics.from_dict(data)
 
 
 def vehicle_params_dict(vehicle: Vehicle | VehicleParams | Mapping[str, Any] | None) -> dict:
