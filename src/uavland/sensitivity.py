@@ -35,6 +35,7 @@ from typing import Any
 from uavland.errors import ParameterError, UavlandError
 from uavland.physics import Physics
 from uavland.sweep.executors import default_workers, workers_failed_to_start
+from uavland.sweep.grid import apply_parameters
 from uavland.sweep.tasks import physics_dict, physics_from_dict
 from uavland.vehicle.params import VehicleParams
 
@@ -144,37 +145,39 @@ def apply_parameter(
 ) -> tuple[VehicleParams, Physics, dict[str, float]]:
     """(vehicle, physics, adjusted) with one parameter set (see the module docstring).
 
+    The parameter is checked here (an existing number field, named in the error); setting it
+    is :func:`uavland.sweep.grid.apply_parameters`, the Monte Carlo's, which also keeps the
+    Stribeck ratio mu_m / mu_s. ``adjusted`` is whatever else changed.
+
     Raises:
         ParameterError: An unknown parameter, or a value its class refuses.
     """
-    adjusted: dict[str, float] = {}
     group, _, name = parameter.partition(".")
-    if parameter == "gravity":
-        physics = physics.replace(gravity=value)
-    elif group == "vehicle" and name:
-        vehicle = _replaced(vehicle, parameter, name, {name: value})
+    if group == "vehicle" and name:
+        _check_number_field(vehicle, parameter, name)
     elif group in PHYSICS_GROUPS and name:
-        params = getattr(physics, group)
-        changes: dict[str, Any] = {name: value}
-        if group == "friction" and name == "mu_s":
-            ratio = params.mu_m / params.mu_s if params.mu_s > 0 else 1.0
-            changes["mu_m"] = ratio * value
-            adjusted["friction.mu_m"] = changes["mu_m"]
-        if group == "absorber" and name == "stiffness" and value >= params.stop_stiffness:
-            changes["stop_stiffness"] = STOP_STIFFNESS_FACTOR * value
-            adjusted["absorber.stop_stiffness"] = changes["stop_stiffness"]
-        physics = physics.replace(**{group: _replaced(params, parameter, name, changes)})
-    else:
+        _check_number_field(getattr(physics, group), parameter, name)
+    elif parameter != "gravity":
         raise ParameterError(
             parameter,
             "must be vehicle.<field>, contact.<field>, friction.<field>, absorber.<field>, "
             "servo.<field> or gravity",
         )
-    return vehicle, physics, adjusted
+    values = {parameter: value}
+    if parameter == "absorber.stiffness" and value >= physics.absorber.stop_stiffness:
+        values["absorber.stop_stiffness"] = STOP_STIFFNESS_FACTOR * value
+    before = _numbers({"vehicle": vehicle.to_dict(), **physics.to_dict()})
+    try:
+        ph, ve, _ = apply_parameters(physics.to_dict(), vehicle.to_dict(), 0.0, values)
+    except ParameterError as exc:
+        raise ParameterError(parameter, f"= {value:g} refused: {exc}") from exc
+    after = _numbers({"vehicle": ve, **ph})
+    adjusted = {k: v for k, v in after.items() if k != parameter and v != before.get(k)}
+    return VehicleParams.from_dict(ve), Physics.from_dict(ph), adjusted
 
 
-def _replaced(params: Any, parameter: str, name: str, changes: dict[str, Any]) -> Any:
-    """A copy of a parameter dataclass with a number field (and its couplings) changed."""
+def _check_number_field(params: Any, parameter: str, name: str) -> None:
+    """Raise unless ``name`` is a number field of the parameter dataclass."""
     fields = {f.name for f in dataclasses.fields(params)}
     if name not in fields:
         raise ParameterError(
@@ -183,10 +186,17 @@ def _replaced(params: Any, parameter: str, name: str, changes: dict[str, Any]) -
     current = getattr(params, name)
     if isinstance(current, bool) or not isinstance(current, (int, float)):
         raise ParameterError(parameter, f"is not a number (it is {current!r})")
-    try:
-        return dataclasses.replace(params, **changes)
-    except ParameterError as exc:
-        raise ParameterError(parameter, f"= {changes[name]:g} refused: {exc}") from exc
+
+
+def _numbers(tree: Mapping[str, Any], prefix: str = "") -> dict[str, float]:
+    """The number leaves of a nested dict, keyed ``group.field``."""
+    out: dict[str, float] = {}
+    for key, value in tree.items():
+        if isinstance(value, Mapping):
+            out.update(_numbers(value, f"{prefix}{key}."))
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            out[f"{prefix}{key}"] = float(value)
+    return out
 
 
 def _search(
