@@ -95,6 +95,14 @@ def stability_distance(footpads_xy: ArrayLike, com_xy: ArrayLike) -> float:
     return float(np.min(stability_distances(footpads_xy, com_xy)))
 
 
+@nb.njit(cache=True, inline="always")
+def _turn(feet: NDArray[np.float64], o: int, a: int, p: int) -> float:
+    """The z component of (a - o) x (p - o): > 0 for a left turn o -> a -> p."""
+    return (feet[a, 0] - feet[o, 0]) * (feet[p, 1] - feet[o, 1]) - (feet[a, 1] - feet[o, 1]) * (
+        feet[p, 0] - feet[o, 0]
+    )
+
+
 @nb.njit(cache=True)
 def stability_distance_fast(feet: NDArray[np.float64], cx: float, cy: float) -> float:
     """d_min of :func:`uavland.stability.stability_distance` for few points (compiled).
@@ -120,10 +128,7 @@ def stability_distance_fast(feet: NDArray[np.float64], cx: float, cy: float) -> 
         p = idx[i]
         while k >= 2:
             o, a = hull[k - 2], hull[k - 1]
-            cr = (feet[a, 0] - feet[o, 0]) * (feet[p, 1] - feet[o, 1]) - (
-                feet[a, 1] - feet[o, 1]
-            ) * (feet[p, 0] - feet[o, 0])
-            if cr <= 0.0:
+            if _turn(feet, o, a, p) <= 0.0:
                 k -= 1
             else:
                 break
@@ -134,10 +139,7 @@ def stability_distance_fast(feet: NDArray[np.float64], cx: float, cy: float) -> 
         p = idx[i]
         while k >= lower + 1:
             o, a = hull[k - 2], hull[k - 1]
-            cr = (feet[a, 0] - feet[o, 0]) * (feet[p, 1] - feet[o, 1]) - (
-                feet[a, 1] - feet[o, 1]
-            ) * (feet[p, 0] - feet[o, 0])
-            if cr <= 0.0:
+            if _turn(feet, o, a, p) <= 0.0:
                 k -= 1
             else:
                 break
