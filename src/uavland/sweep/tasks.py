@@ -195,8 +195,35 @@ def _point_free(inputs: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in inputs.items() if k not in ("slope_deg", "vy_mps")}
 
 
+class _Keyed:
+    """What both task kinds share: the content key and the family, from ``inputs()``."""
+
+    __slots__ = ()
+    _key: str
+    _family: str
+
+    def inputs(self) -> dict[str, Any]:  # pragma: no cover - every task defines it
+        raise NotImplementedError
+
+    def _set_keys(self) -> None:
+        """Hash the inputs once (in ``__post_init__``, the task being frozen)."""
+        inputs = self.inputs()
+        object.__setattr__(self, "_key", content_key(inputs))
+        object.__setattr__(self, "_family", content_key(_point_free(inputs)))
+
+    @property
+    def key(self) -> str:
+        """Content key (SHA-256 hex of :meth:`inputs`)."""
+        return self._key
+
+    @property
+    def family(self) -> str:
+        """Key of the inputs without the point."""
+        return self._family
+
+
 @dataclass(frozen=True, kw_only=True, slots=True)
-class LandingTask:
+class LandingTask(_Keyed):
     """One landing from touchdown (see :func:`~uavland.sweep.landing.simulate_landing`).
 
     Build it with :meth:`create`; the vehicle and the physics are held as canonical JSON so
@@ -248,9 +275,7 @@ class LandingTask:
             object.__setattr__(self, "vehicle_json", canonical_json(vehicle_params_dict(None)))
         if not self.physics_json:
             object.__setattr__(self, "physics_json", canonical_json(physics_dict(None)))
-        inputs = self.inputs()
-        object.__setattr__(self, "_key", content_key(inputs))
-        object.__setattr__(self, "_family", content_key(_point_free(inputs)))
+        self._set_keys()
 
     @classmethod
     def create(
@@ -270,16 +295,6 @@ class LandingTask:
             physics_json=canonical_json(physics_dict(physics)),
             **kwargs,
         )
-
-    @property
-    def key(self) -> str:
-        """Content key (SHA-256 hex of :meth:`inputs`)."""
-        return self._key
-
-    @property
-    def family(self) -> str:
-        """Key of the inputs without the point."""
-        return self._family
 
     def inputs(self) -> dict[str, Any]:
         """Everything the key hashes."""
@@ -349,7 +364,7 @@ class LandingTask:
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
-class FunctionTask:
+class FunctionTask(_Keyed):
     """A point evaluated by any importable function: ``f(slope_deg, vy, **params)``.
 
     The function returns an outcome (one of :data:`~uavland.sweep.landing.OUTCOMES`), a bool
@@ -380,9 +395,7 @@ class FunctionTask:
             )
         object.__setattr__(self, "slope_deg", float(self.slope_deg) + 0.0)
         object.__setattr__(self, "vy", float(self.vy) + 0.0)
-        inputs = self.inputs()
-        object.__setattr__(self, "_key", content_key(inputs))
-        object.__setattr__(self, "_family", content_key(_point_free(inputs)))
+        self._set_keys()
 
     @classmethod
     def create(cls, function: str, slope_deg: float, vy: float, **params: Any) -> FunctionTask:
@@ -390,16 +403,6 @@ class FunctionTask:
         return cls(
             function=function, slope_deg=slope_deg, vy=vy, params_json=canonical_json(params)
         )
-
-    @property
-    def key(self) -> str:
-        """Content key."""
-        return self._key
-
-    @property
-    def family(self) -> str:
-        """Key of the inputs without the point."""
-        return self._family
 
     def inputs(self) -> dict[str, Any]:
         """Everything the key hashes."""
