@@ -19,6 +19,12 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 import uavland  # noqa: E402  (needs the path above)
+from uavland.paper import figures_rst  # noqa: E402
+
+# The paper's figures, generated from the package's one table (docs/paper.rst includes it).
+_GENERATED = Path(__file__).resolve().parent / "_generated"
+_GENERATED.mkdir(exist_ok=True)
+(_GENERATED / "paper_figures.rst").write_text(figures_rst())
 
 # -- Project ------------------------------------------------------------------------------------
 project = "uavland"

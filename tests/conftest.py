@@ -1,7 +1,19 @@
-"""Shared fixtures: the tiny fixture URDFs of tests/assets and the paper's vehicle."""
+"""Shared fixtures: the tiny fixture URDFs of tests/assets and the paper's vehicle.
+
+Also a guard that the repository stands alone: an audit hook records every file this test
+process opens *beside* the checkout (in its parent directory but outside it, where a
+project's machines may keep folders that a fresh clone does not have), and any test that
+opens one fails, unless it is marked ``outside_repo`` (an optional cross-check that skips
+when the file is absent). Interpreter, virtual-environment, temporary and per-user dot
+directories are not "beside" the checkout even when they happen to live in its parent.
+"""
 
 from __future__ import annotations
 
+import os
+import site
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +23,49 @@ import pytest
 from uavland.vehicle.model import Footpad, Vehicle
 
 ASSETS = Path(__file__).resolve().parent / "assets"
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _allowed_prefixes() -> tuple[str, ...]:
+    places = [sys.prefix, sys.base_prefix, sys.exec_prefix, tempfile.gettempdir()]
+    places += site.getsitepackages() + [site.getusersitepackages()]
+    home = Path.home()
+    if home.is_dir():
+        places += [str(p) for p in home.iterdir() if p.name.startswith(".")]
+    return tuple(os.path.realpath(p) + os.sep for p in places)
+
+
+_BESIDE = os.path.realpath(ROOT.parent) + os.sep
+_INSIDE = os.path.realpath(ROOT) + os.sep
+_ALLOWED = _allowed_prefixes()
+#: Files opened beside the checkout since the session started (see the module docstring).
+OPENED_BESIDE: list[str] = []
+
+
+def _audit(event: str, args: tuple[object, ...]) -> None:
+    if event != "open" or not args or not isinstance(args[0], (str, bytes, os.PathLike)):
+        return
+    path = os.path.abspath(os.fsdecode(args[0]))
+    if path.startswith(_BESIDE) and not path.startswith(_INSIDE):
+        if not path.startswith(_ALLOWED):
+            OPENED_BESIDE.append(path)
+
+
+sys.addaudithook(_audit)
+
+
+@pytest.fixture(autouse=True)
+def _stays_in_repository(request: pytest.FixtureRequest) -> object:
+    """Fail a test that opened a file beside the checkout (see the module docstring)."""
+    before = len(OPENED_BESIDE)
+    yield
+    opened = OPENED_BESIDE[before:]
+    if opened and request.node.get_closest_marker("outside_repo") is None:
+        pytest.fail(
+            f"opened {sorted(set(opened))} beside the repository: a fresh clone has nothing "
+            "there (use uavland's own data, or mark an optional cross-check 'outside_repo')"
+        )
+
 
 #: The ball fixture (ball.urdf): a 1 kg solid sphere of radius 0.05 m, contact frame at its centre.
 BALL_RADIUS_M = 0.05

@@ -29,15 +29,18 @@ from typing import Any
 from scipy.optimize import brentq
 
 from uavland.errors import ParameterError, StableStepWarning
+from uavland.paper import target
 from uavland.physics import Physics
 from uavland.scenarios import drop_test, landing_case
 from uavland.terrain import Step
 from uavland.vehicle.model import Vehicle
 
-#: The fitting set: (name, published value, unit).
+#: The fitting set: name -> published value (from :mod:`uavland.paper`).
 FITTING_SET = {
-    "leg1_peak_normal_force_step_n": 2644.0,
-    "stability_boundary_flat_mps": 1.728,
+    "leg1_peak_normal_force_step_n": target(
+        "drop_test.step_0_05m.leg1_peak_normal_force_simulink_n"
+    ),
+    "stability_boundary_flat_mps": target("stability_boundary.vy_boundary_at_0deg_mps")[1],
 }
 #: Speed resolution of the boundary bisection [m/s] (the paper quotes 1 mm/s).
 BOUNDARY_RESOLUTION_MPS = 1e-3

@@ -2,8 +2,8 @@
 
 Every row says whether the figure was *fitted* (the calibration saw it) or *held out* (only
 predicted), the difference, and whether it is within the 7 % the paper accepted between its
-own two tools. The figures come from ``../shared/reference/paper_targets.toml`` transcribed in
-:data:`PAPER_FIGURES` (the report must run without the shared folder).
+own two tools. The published values come from :mod:`uavland.paper`, the project's own
+transcription of the paper's figures.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import numpy as np
 
 from uavland.calibration import FITTING_SET
 from uavland.errors import StableStepWarning
+from uavland.paper import target
 from uavland.physics import Physics
 from uavland.scenarios import LandingResult, drop_test, landing_case
 from uavland.terrain import Slope, Step
@@ -48,39 +49,111 @@ class Figure:
     fitted: bool
 
 
-PAPER_FIGURES: tuple[Figure, ...] = (
-    Figure("step_leg1_peak", "3.2", "leg-1 peak normal force, 0.05 m step", 2644.0, "N", True),
-    Figure("flat_boundary_pos", "4.3", "stability boundary, 0 deg, vy > 0", 1.728, "m/s", True),
-    Figure("flat_boundary_neg", "4.3", "stability boundary, 0 deg, vy < 0", -1.728, "m/s", True),
-    Figure("slope_leg1_peak", "3.2", "leg-1 peak normal force, 10 deg slope", 2427.0, "N", False),
-    Figure("touchdown_time", "3.2", "touchdown after the free fall", 0.15, "s", False),
-    Figure(
-        "rebound_time", "3.2", "time of the rebound (vertical velocity) extreme", 0.17, "s", False
-    ),
-    Figure("step_peak_larger", "3.2", "peak larger on the step than on the slope", True, "", False),
-    Figure("case1_settle", "4.2", "adaptive, 0 deg, vy 1.5: roll settles after", 0.7, "s", False),
-    Figure("case2_settle", "4.2", "adaptive, 10 deg, vy -0.2: roll settles after", 0.2, "s", False),
-    Figure("adaptive_stable", "4.2", "adaptive gear stable in both cases", True, "", False),
-    Figure(
-        "case1_conv_overturn", "4.2", "conventional, 0 deg, vy 1.5: overturns at", 1.8, "s", False
-    ),
-    Figure(
-        "case2_conv_overturn", "4.2", "conventional, 10 deg, vy -0.2: overturns at", 0.4, "s", False
-    ),
-    Figure("boundary20_neg", "4.3", "stability boundary, 20 deg, vy < 0", -4.121, "m/s", False),
-    Figure("boundary20_pos", "4.3", "stability boundary, 20 deg, vy > 0", 1.694, "m/s", False),
-    Figure(
-        "boundary10_pos", "4.3", "positive boundary at 10 deg (its minimum)", 1.492, "m/s", False
-    ),
-    Figure(
-        "boundary8_5_neg",
-        "4.3",
-        "negative boundary at 8.5 deg (its extreme)",
-        -10.037,
-        "m/s",
-        False,
-    ),
-)
+def _figures() -> tuple[Figure, ...]:
+    """The report's figures, their values read from :mod:`uavland.paper`."""
+    step = "drop_test.step_0_05m."
+    sb = "stability_boundary."
+    flat = target(sb + "vy_boundary_at_0deg_mps")
+    b20 = target(sb + "vy_boundary_at_20deg_mps")
+    case1, case2 = "landing_cases.flat_vy_1_5.", "landing_cases.slope10_vy_minus_0_2."
+    return (
+        Figure(
+            "step_leg1_peak",
+            "3.2",
+            "leg-1 peak normal force, 0.05 m step",
+            target(step + "leg1_peak_normal_force_simulink_n"),
+            "N",
+            True,
+        ),
+        Figure(
+            "flat_boundary_pos", "4.3", "stability boundary, 0 deg, vy > 0", flat[1], "m/s", True
+        ),
+        Figure(
+            "flat_boundary_neg", "4.3", "stability boundary, 0 deg, vy < 0", flat[0], "m/s", True
+        ),
+        Figure(
+            "slope_leg1_peak",
+            "3.2",
+            "leg-1 peak normal force, 10 deg slope",
+            target("drop_test.slope_10deg.leg1_peak_normal_force_simulink_n"),
+            "N",
+            False,
+        ),
+        Figure(
+            "touchdown_time",
+            "3.2",
+            "touchdown after the free fall",
+            target("drop_test.touchdown_time_s"),
+            "s",
+            False,
+        ),
+        Figure(
+            "rebound_time",
+            "3.2",
+            "time of the rebound (vertical velocity) extreme",
+            target("drop_test.vertical_velocity_extreme_time_s"),
+            "s",
+            False,
+        ),
+        Figure(
+            "step_peak_larger", "3.2", "peak larger on the step than on the slope", True, "", False
+        ),
+        Figure(
+            "case1_settle",
+            "4.2",
+            "adaptive, 0 deg, vy 1.5: roll settles after",
+            target(case1 + "adaptive_roll_settles_after_s"),
+            "s",
+            False,
+        ),
+        Figure(
+            "case2_settle",
+            "4.2",
+            "adaptive, 10 deg, vy -0.2: roll settles after",
+            target(case2 + "adaptive_roll_settles_after_s"),
+            "s",
+            False,
+        ),
+        Figure("adaptive_stable", "4.2", "adaptive gear stable in both cases", True, "", False),
+        Figure(
+            "case1_conv_overturn",
+            "4.2",
+            "conventional, 0 deg, vy 1.5: overturns at",
+            target(case1 + "conventional_overturn_time_s"),
+            "s",
+            False,
+        ),
+        Figure(
+            "case2_conv_overturn",
+            "4.2",
+            "conventional, 10 deg, vy -0.2: overturns at",
+            target(case2 + "conventional_overturn_time_s"),
+            "s",
+            False,
+        ),
+        Figure("boundary20_neg", "4.3", "stability boundary, 20 deg, vy < 0", b20[0], "m/s", False),
+        Figure("boundary20_pos", "4.3", "stability boundary, 20 deg, vy > 0", b20[1], "m/s", False),
+        Figure(
+            "boundary10_pos",
+            "4.3",
+            "positive boundary at 10 deg (its minimum)",
+            target(sb + "min_positive_boundary_mps"),
+            "m/s",
+            False,
+        ),
+        Figure(
+            "boundary8_5_neg",
+            "4.3",
+            "negative boundary at 8.5 deg (its extreme)",
+            target(sb + "min_negative_boundary_mps"),
+            "m/s",
+            False,
+        ),
+    )
+
+
+#: The figures of the report (values from :mod:`uavland.paper`, the project's one table).
+PAPER_FIGURES: tuple[Figure, ...] = _figures()
 
 
 @dataclass(frozen=True, slots=True)

@@ -4,22 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 import pytest
 
 from uavland.errors import ParameterError
+from uavland.paper import targets as paper_targets
 from uavland.vehicle.params import LEG_CORNERS, N_LEGS, VehicleParams, check_leg
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    tomllib = pytest.importorskip("tomli")
-
-# The paper's figures, kept beside the project (../shared from its root, see shared/README.md).
-PAPER_TARGETS = Path(__file__).resolve().parents[2].parent / "shared/reference/paper_targets.toml"
 
 # Total mass: a sum of a dozen short decimals, each addition within half an ulp of ~32 (3.6e-15);
 # 1e-12 leaves a margin of a few hundred ulp and is far below any real error (>= 0.1 kg).
@@ -57,9 +50,9 @@ NEGATIVE_ALLOWED = {"hip_attach_z", "ankle_rest_deg", "fuselage_com_z"}
 KNOWN_BUGS: dict[tuple[str, str], str] = {}
 
 
-def _paper_vehicle() -> dict[str, Any]:
-    with PAPER_TARGETS.open("rb") as handle:
-        return tomllib.load(handle)["vehicle"]
+def _paper_vehicle() -> Mapping[str, Any]:
+    """Table 1 and section 3.1, from the project's transcription of the paper's figures."""
+    return paper_targets()["vehicle"]
 
 
 def _bad_values(name: str) -> list[tuple[str, Any]]:

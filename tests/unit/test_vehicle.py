@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -12,21 +13,15 @@ import pytest
 
 from uavland.axes import to_paper_axes
 from uavland.errors import ModelError, ParameterError
+from uavland.paper import targets as paper_targets
 from uavland.vehicle.kinematics import LEG_JOINTS
 from uavland.vehicle.model import Footpad, Vehicle
 from uavland.vehicle.params import N_LEGS, VehicleParams
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    tomllib = pytest.importorskip("tomli")
 
 ROOT = Path(__file__).resolve().parents[2]
 URDF_DIR = ROOT / "urdf"
 URDF_FILES = {"adaptive": URDF_DIR / "uav.urdf", "conventional": URDF_DIR / "conventional.urdf"}
 ASSETS = Path(__file__).resolve().parents[1] / "assets"
-# The paper's figures, kept beside the project (../shared from its root, see shared/README.md).
-PAPER_TARGETS = ROOT.parent / "shared/reference/paper_targets.toml"
 
 # Masses read back from Pinocchio: the 12-digit URDF holds the Table 1 masses exactly (one or
 # two digits), and Pinocchio's merging of fixed links adds and subtracts a few inertias of up to
@@ -68,9 +63,9 @@ CONTACT_FRAMES = [f"leg{leg}_footpad_contact" for leg in range(1, N_LEGS + 1)]
 SUMMARY_KEYS = {"total_mass_kg", "nq", "nv", "legs", "footpad_positions_body_m", "joint_names"}
 
 
-def _paper_vehicle() -> dict[str, Any]:
-    with PAPER_TARGETS.open("rb") as handle:
-        return tomllib.load(handle)["vehicle"]
+def _paper_vehicle() -> Mapping[str, Any]:
+    """Table 1 and section 3.1, from the project's transcription of the paper's figures."""
+    return paper_targets()["vehicle"]
 
 
 @pytest.fixture(scope="module")
