@@ -1,6 +1,7 @@
 # uavland: two commands set everything up on a fresh machine.
 #   make demo   creates .venv if absent, installs uavland, runs the main job
 #   make test   creates .venv if absent, installs, runs lint, docs and the whole test suite
+# Installing also compiles the engine once (`uavland warmup`, about 20 s).
 PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
@@ -8,7 +9,7 @@ STAMP  := $(VENV)/.uavland-installed
 LINTED := $(wildcard src tests benchmarks docs examples)
 EXTRAS ?= dev,docs,viz,robots,dask
 
-.PHONY: install demo test lint format docs bench clean urdf
+.PHONY: install demo test lint format docs bench clean urdf wheel
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -16,6 +17,7 @@ $(PY):
 
 $(STAMP): $(PY) pyproject.toml
 	$(PY) -m pip install --quiet -e ".[$(EXTRAS)]"
+	$(VENV)/bin/uavland warmup
 	@touch $(STAMP)
 
 install: $(STAMP)
@@ -56,5 +58,10 @@ urdf: install
 	$(VENV)/bin/uavland urdf --out urdf/uav.urdf --gear adaptive
 	$(VENV)/bin/uavland urdf --out urdf/conventional.urdf --gear conventional
 
+wheel: install
+	rm -rf dist
+	$(PY) -m build --wheel --sdist --outdir dist .
+	$(VENV)/bin/twine check --strict dist/*
+
 clean:
-	rm -rf $(VENV) docs/_build .mypy_cache .ruff_cache .pytest_cache
+	rm -rf $(VENV) docs/_build .mypy_cache .ruff_cache .pytest_cache dist build

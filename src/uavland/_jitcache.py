@@ -83,3 +83,67 @@ def refresh(modules: Sequence[ModuleType]) -> int:
             if path:
                 directories.add(Path(path))
     return sum(refresh_directory(d, digest, stems) for d in sorted(directories))
+
+
+#: The compiled entry points whose cache files tell whether the engine is compiled already:
+#: (module, function) of the step loop and its kernel (everything else compiles with them).
+ENGINE_ENTRY_POINTS = (("uavland.aba", "advance"), ("uavland.kernel", "step_packed"))
+#: What the first compile costs on this project's 2-core reference machine (measured with
+#: ``uavland warmup`` on an empty cache, see docs/installation.rst) [s].
+COLD_COMPILE_S = 20.0
+_announced = False
+
+
+def is_cold() -> bool:
+    """Whether numba has no cached copy of the engine's entry points (the next run compiles)."""
+    import importlib
+
+    for module_name, function in ENGINE_ENTRY_POINTS:
+        dispatcher = getattr(importlib.import_module(module_name), function)
+        cache = getattr(dispatcher, "_cache", None)
+        index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+        if index is None or not Path(index).is_file():
+            return True
+    return False
+
+
+def announce_if_cold() -> None:
+    """Say once per process, on stderr, that the engine is being compiled when its cache is cold.
+
+    A new user's first simulation otherwise looks like a hang of about 20 s.
+    """
+    global _announced
+    if _announced:
+        return
+    _announced = True
+    if is_cold():
+        import sys
+
+        print(
+            f"uavland: compiling the engine, once, about {COLD_COMPILE_S:.0f} s "
+            "(numba; later runs load it from the cache; `uavland warmup` does it ahead of time)",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
+def warmup() -> float:
+    """Compile (or load) every compiled function of the engine; return the time taken [s].
+
+    Runs a short drop of the paper's UAV on a step and the stability criterion, so that later
+    runs (and worker processes) load them from the cache.
+    """
+    import time
+
+    import numpy as np
+
+    from uavland.scenarios import drop_test
+    from uavland.stability import stability_distance_fast
+    from uavland.terrain import Step
+
+    start = time.perf_counter()
+    announce_if_cold()
+    drop_test(None, Step(step_height=0.05), duration=0.01)
+    square = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])  # [m]
+    stability_distance_fast(square, 0.0, 0.0)
+    return time.perf_counter() - start

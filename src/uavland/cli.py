@@ -208,6 +208,19 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_warmup(args: argparse.Namespace) -> int:
+    from uavland import _jitcache
+
+    cold = _jitcache.is_cold()
+    seconds = _jitcache.warmup()
+    state = "compiled" if cold else "already compiled; loaded from the cache"
+    if args.json:
+        _emit_json({"cold": cold, "wall_time_s": seconds})
+    else:
+        print(f"engine {state} in {seconds:.1f} s")
+    return EXIT_OK
+
+
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     from uavland.calibration import calibrate
 
@@ -413,6 +426,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-forces", action="store_true", help="do not draw the contact forces")
     p.set_defaults(func=_cmd_replay)
 
+    p = sub.add_parser(
+        "warmup", help="compile the engine ahead of time (about 20 s once, then cached)"
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_warmup)
     p = sub.add_parser("calibrate", help="fit the unknown parameters to the paper's fitting set")
     p.add_argument("--rounds", type=int, default=2, help="alternations of the 1-D fits")
     p.add_argument("--quiet", action="store_true", help="no progress lines")

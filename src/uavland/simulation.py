@@ -36,6 +36,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from uavland import _jitcache
 from uavland import kernel as K
 from uavland.aba import advance as compiled_advance
 from uavland.errors import (
@@ -271,6 +272,7 @@ class Simulation:
                 )
             full_targets[7:] = t
         self.targets = full_targets
+        _jitcache.announce_if_cold()  # the first compiled call follows (about 20 s when cold)
         self._build_model()
         self._pack()
         self.stable_step = self.estimate_stable_step()

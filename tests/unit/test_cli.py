@@ -247,3 +247,11 @@ def test_drop_rejects_bad_input(
     assert main(["drop", option, value]) == EXIT_BAD_INPUT
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and ("error" in err)
+
+
+def test_warmup_loads_a_compiled_engine(capsys: pytest.CaptureFixture[str]) -> None:
+    # the engine is compiled already in a test run (by `make install` or earlier tests)
+    assert main(["warmup", "--json"]) == EXIT_OK
+    payload = _last_json(capsys.readouterr().out)
+    assert payload["cold"] is False
+    assert payload["wall_time_s"] >= 0.0

@@ -6,6 +6,8 @@ import importlib
 import sys
 from pathlib import Path
 
+import pytest
+
 import uavland
 from uavland import _jitcache
 
@@ -77,3 +79,51 @@ def test_the_import_leaves_a_current_marker_beside_the_caches() -> None:
             if path and Path(path).is_dir() and sys.modules.get(module.__name__):
                 marker = Path(path) / _jitcache.MARKER
                 assert marker.read_text().strip() == digest
+
+
+class _FakeDispatcher:
+    """What is_cold reads of a numba dispatcher: its cache's index file."""
+
+    def __init__(self, index: Path) -> None:
+        cache_file = type("CacheFile", (), {"_index_path": str(index)})()
+        self._cache = type("Cache", (), {"_cache_file": cache_file})()
+
+
+def _fake_engine(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, *, cached: bool) -> None:
+    index = tmp_path / "engine.step-1.py311.nbi"
+    if cached:
+        index.write_bytes(b"x")
+    module = type(sys)("uavland_fake_engine")
+    module.step = _FakeDispatcher(index)  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "uavland_fake_engine", module)
+    monkeypatch.setattr(_jitcache, "ENGINE_ENTRY_POINTS", (("uavland_fake_engine", "step"),))
+    monkeypatch.setattr(_jitcache, "_announced", False)
+
+
+def test_a_cold_cache_is_announced_once_on_stderr(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _fake_engine(monkeypatch, tmp_path, cached=False)
+    assert _jitcache.is_cold()
+    _jitcache.announce_if_cold()
+    _jitcache.announce_if_cold()
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.count("compiling the engine, once, about 20 s") == 1
+
+
+def test_a_warm_cache_is_not_announced(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _fake_engine(monkeypatch, tmp_path, cached=True)
+    assert not _jitcache.is_cold()
+    _jitcache.announce_if_cold()
+    assert capsys.readouterr() == ("", "")
+
+
+def test_the_real_engine_entry_points_have_caches_to_check() -> None:
+    # is_cold reads numba's own cache objects: a numba upgrade that renames them must fail here,
+    # not silently make every run "cold" (or none).
+    for module_name, function in _jitcache.ENGINE_ENTRY_POINTS:
+        dispatcher = getattr(importlib.import_module(module_name), function)
+        assert Path(dispatcher._cache._cache_file._index_path).suffix == ".nbi"
