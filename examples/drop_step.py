@@ -1,8 +1,9 @@
 """Drop the paper's UAV on a 0.05 m step at 1.5 m/s and print what happened.
 
 The vehicle is adapted to the terrain (section 3.1), lifted by h = v^2 / (2 g) so that it
-touches down at 1.5 m/s after a free fall, and simulated for one second with the default
-(uncalibrated) physics. Run: ``python examples/drop_step.py [--terrain slope:10]``.
+touches down at 1.5 m/s after a free fall, and simulated for one second with
+``Physics.paper()`` (the defaults with the calibrated contact damping).
+Run: ``python examples/drop_step.py [--terrain slope:10]``.
 """
 
 from __future__ import annotations

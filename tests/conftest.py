@@ -32,7 +32,9 @@ def _allowed_prefixes() -> tuple[str, ...]:
     home = Path.home()
     if home.is_dir():
         places += [str(p) for p in home.iterdir() if p.name.startswith(".")]
-    return tuple(os.path.realpath(p) + os.sep for p in places)
+    prefixes = (os.path.realpath(p) + os.sep for p in places)
+    # A place that holds the checkout's parent (a clone in /tmp) allows nothing beside it.
+    return tuple(p for p in prefixes if not _BESIDE.startswith(p))
 
 
 _BESIDE = os.path.realpath(ROOT.parent) + os.sep

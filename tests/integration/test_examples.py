@@ -41,4 +41,8 @@ def test_an_unguarded_script_gets_told_what_to_do(tmp_path: Path) -> None:
         [sys.executable, str(script)], capture_output=True, text=True, timeout=TIMEOUT_S
     )
     assert done.returncode != 0
-    assert 'if __name__ == "__main__":' in done.stderr.strip().splitlines()[-1]
+    # The error is the traceback's last line of uavland's; multiprocessing's resource tracker
+    # may add a warning about the dead pool's semaphore after it (seen in a fresh clone).
+    lines = done.stderr.strip().splitlines()
+    (error,) = [line for line in lines if line.startswith("uavland.errors.")][-1:]
+    assert 'if __name__ == "__main__":' in error
