@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.uavland-installed
 LINTED := $(wildcard src tests benchmarks docs examples)
 EXTRAS ?= dev,docs,viz,robots,dask
 
-.PHONY: install demo test lint format docs bench clean urdf wheel
+.PHONY: install demo test lint format docs bench clean urdf wheel generated convergence
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -53,6 +53,28 @@ test: lint docs
 
 bench: install
 	$(PY) benchmarks/run_all.py
+
+# The measured tables the docs include (committed, so the docs build runs none of them).
+GEN := docs/_generated
+SENS := $(VENV)/bin/uavland sensitivity
+LUMPED := --set vehicle.fuselage_mass=32 --set vehicle.motor_mass=0.02 \
+	--set vehicle.femur_mass=0.05 --set vehicle.tibia_mass=0.05 \
+	--set vehicle.metatarsus_mass=0.05 --set vehicle.hip_arm_mass=0.02
+generated: install
+	$(VENV)/bin/uavland validate --quiet --rst $(GEN)/validation_table.rst
+	$(SENS) --vary friction.mu_s=1.2,2,3,5,10 --vary absorber.stiffness=5e3,1e4,4e4,1e5 \
+		--vary absorber.damping=100,1000 --vary vehicle.fuselage_com_z=0.1,0.2,0.3,0.4,0.6 \
+		--csv $(GEN)/sensitivity_flat.csv > $(GEN)/sensitivity_flat.txt
+	$(SENS) --set friction.mu_s=2 --vary vehicle.fuselage_com_z=0.2,0.4,0.6 \
+		> $(GEN)/sensitivity_flat_mu2.txt
+	$(SENS) --gear conventional --vary friction.mu_s=2,5 --vary vehicle.fuselage_com_z=0.2,0.4 \
+		> $(GEN)/sensitivity_flat_conventional.txt
+	$(SENS) $(LUMPED) --vary friction.mu_s=1.2,2,5 --vary vehicle.fuselage_com_z=0.1 \
+		> $(GEN)/sensitivity_flat_lumped.txt
+
+# The time-step convergence study (docs/convergence.rst; about 15 min on two cores).
+convergence: install
+	$(PY) benchmarks/bench_dt.py --write-docs
 
 urdf: install
 	$(VENV)/bin/uavland urdf --out urdf/uav.urdf --gear adaptive

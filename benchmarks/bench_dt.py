@@ -1,273 +1,406 @@
 #!/usr/bin/env python
-"""The largest clean time step: the paper's drop test on a step at several dt.
+"""Convergence in the time step: every reported figure against its dt -> 0 estimate.
 
-Run: ``python benchmarks/bench_dt.py [--dts 2e-5,5e-5,1e-4,2e-4,4e-4] [--duration 1.0]
-[--json]``.
+Run: ``python benchmarks/bench_dt.py [--dts 4e-4,...,3.125e-6] [--boundary-dts 4e-4,...]
+[--slopes 5,10,15,20] [--no-boundary] [--write-docs] [--json]``.
 
-The paper's UAV, adapted to ``Step(step_height=0.05)``, is dropped from h = v^2 / (2 g) above
-touchdown (v = 1.5 m/s: ``q[2] += h`` on the adapted configuration, zero velocity) and simulated
-for 1.0 s at each dt. Every step is logged (log_rate = 1/dt, i.e. 50 kHz at dt = 2e-5): the
-largest normal force comes at the first contact step (the Kelvin-Voigt damping jump D x rate),
-which a coarser log can step over. For each dt it reports:
+Three landings of the paper's UAV with ``Physics.paper()``, each at every dt of ``--dts``:
 
-* the leg-1 peak normal force and its error relative to the smallest dt (2e-5 s), and the peak
-  after the first 2 ms of contact (the body of the impact, without the touchdown jump);
-* whether the final state settled cleanly: slip speed of the footpads, base linear and angular
-  speed at the end, and chatter (the standard deviation of the total normal force over the
-  last 0.2 s relative to m g);
-* the energy budget's largest drift (``Trajectory.energy_balance_error``);
-* the wall time (the stepping loop from the trajectory's meta, and the whole run).
+* ``step``: the drop on the 0.05 m step (section 3.2), 1.5 m/s at touchdown;
+* ``slope``: the drop on the 10 degree slope;
+* ``flat-vy1.5``: the drop on flat ground with vy = 1.5 m/s.
 
-"Clean" means: no divergence, tunnelling or stable-step warning, the four footpads in contact at
-the end, slip < 5 mm/s, base speed < 5 mm/s, base rate < 0.01 rad/s and chatter (the standard
-deviation above) < 1e-3 m g.
+For each: per leg the peak normal force (the law's supremum, kept by the engine) and the peak
+absorber stroke; the smallest vertical velocity (the rebound); the largest |roll|; the steady
+roll (the mean over the last 0.2 s); the energy balance error (largest |error| over the run,
+against the impact's kinetic energy); and whether it overturned. Every run logs at 2.5 kHz, a
+whole number of steps at every dt here, so the sampled figures come from the same instants.
+And the stability boundary (the first overturning vy from 0 towards +vy, resolved to 1 mm/s,
+``uavland.calibration.boundary_at_slope``) at each slope of ``--slopes``, at each dt of
+``--boundary-dts``.
+
+For each figure: the dt -> 0 estimate by Richardson extrapolation from the three smallest
+steps (h, h/2, h/4: observed order p = log2((f_h - f_h/2) / (f_h/2 - f_h/4)), estimate
+f_h/4 - (f_h/2 - f_h/4) / (2^p - 1)), the observed order p, and the check at the default
+step: within 2 % of the estimate, or for a figure whose limit is near zero within its stated
+absolute tolerance (0.01 deg for a roll angle, 1 mm/s for a speed), the boundary within 0.02
+m/s, the energy balance error below 0.5 % of the impact energy, and the observed orders >= 1.
+Where the three smallest steps agree to round-off (1e-9 relative), the figure has converged
+and its order is not defined ("exact"). The targets are issue 15's.
+
+``--write-docs`` writes the table to ``docs/_generated/convergence_table.rst`` and the whole
+result to ``docs/_generated/convergence.json`` (docs/convergence.rst includes the table).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
 import time
 import warnings
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 import uavland as ul
-from uavland import kernel as K
-from uavland.simulation import Simulation, State
+from uavland.calibration import boundary_at_slope
+from uavland.constants import DEFAULT_DT
+from uavland.errors import StableStepWarning
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _common import header_lines, machine_info, now_iso, print_json, versions  # noqa: E402
 
-DEFAULT_DTS = (2e-5, 5e-5, 1e-4, 2e-4, 4e-4)
+DEFAULT_DTS = (4e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5, 6.25e-6, 3.125e-6)
+DEFAULT_BOUNDARY_DTS = (4e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5)
+DEFAULT_SLOPES = (5.0, 10.0, 15.0, 20.0)
+LOG_RATE_HZ = 2500.0  # [Hz]: a whole number of steps at every dt above
+DURATION_S = 1.5  # [s]: settled well before the end
+STEADY_WINDOW_S = 0.2  # [s]
 TOUCHDOWN_SPEED = 1.5  # [m/s]
-STEP_HEIGHT = 0.05  # [m]
-#: Log every step up to this rate [Hz]: above it, every n-th step (n = ceil(1 / (rate dt))).
-MAX_LOG_RATE_HZ = 1.0e5
-#: The settling window at the end of the run [s].
-TAIL_S = 0.2
-#: The body of the impact starts this long after touchdown [s].
-BODY_AFTER_S = 2e-3
-#: Clean-settling thresholds.
-SLIP_TOL = 5e-3  # [m/s]
-BASE_SPEED_TOL = 5e-3  # [m/s]
-BASE_RATE_TOL = 1e-2  # [rad/s]
-CHATTER_TOL = 1e-3  # [m g]
+#: Targets at the default step (issue 15).
+REL_TOL = 0.02
+ROLL_ABS_TOL_DEG = 0.01
+SPEED_ABS_TOL_MPS = 1e-3
+BOUNDARY_ABS_TOL_MPS = 0.02
+ENERGY_FRACTION = 0.005
+MIN_ORDER = 1.0
+#: Three steps determine an order to a few per cent: 0.95 still counts as first order.
+ORDER_SLACK = 0.05
+#: Differences below this (relative) are round-off: the figure has converged exactly.
+ROUNDOFF_REL = 1e-9
+
+LANDINGS = {
+    "step": (lambda: ul.Step(step_height=0.05), 0.0),
+    "slope": (lambda: ul.Slope(angle_deg=10.0), 0.0),
+    "flat-vy1.5": (lambda: ul.Flat(), 1.5),
+}
 
 
-def drop(
-    vehicle: ul.Vehicle, terrain: ul.Terrain, adaptation: Any, dt: float, duration: float
+def _floats(text: str) -> tuple[float, ...]:
+    return tuple(float(x) for x in text.split(",") if x.strip())
+
+
+def landing_figures(name: str, dt: float) -> dict[str, Any]:
+    """The figures of one landing at one dt."""
+    make_terrain, vy = LANDINGS[name]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", StableStepWarning)  # 4e-4 is beyond the stable step
+        start = time.perf_counter()
+        result = ul.drop_test(
+            None,
+            make_terrain(),
+            vz=TOUCHDOWN_SPEED,
+            vy=vy,
+            duration=DURATION_S,
+            dt=dt,
+            physics=ul.Physics.paper(),
+            log_rate=LOG_RATE_HZ,
+        )
+        wall = time.perf_counter() - start
+    traj = result.trajectory
+    m = result.metrics
+    mass = float(traj.meta["total_mass_kg"])
+    impact = 0.5 * mass * (TOUCHDOWN_SPEED**2 + vy**2)
+    roll = traj.roll_deg
+    window = traj.time >= traj.time[-1] - STEADY_WINDOW_S
+    figures: dict[str, Any] = {}
+    for leg, value in enumerate(traj.peak_normal_force, start=1):
+        figures[f"leg{leg} peak normal force [N]"] = float(value)
+    for leg, value in enumerate(np.max(traj.stroke, axis=0), start=1):
+        figures[f"leg{leg} peak stroke [mm]"] = 1e3 * float(value)
+    figures["min vertical velocity [m/s]"] = float(m["min_vertical_velocity_mps"])
+    figures["max abs roll [deg]"] = float(np.max(np.abs(roll)))
+    figures["steady roll [deg]"] = float(np.mean(roll[window]))
+    figures["energy balance error [J]"] = float(m["energy_balance_error_j"])
+    return {
+        "figures": figures,
+        "overturned": bool(m["overturned"]),
+        "impact_energy_j": impact,
+        "wall_time_s": wall,
+    }
+
+
+def richardson(dts: list[float], values: list[float]) -> dict[str, Any]:
+    """dt -> 0 estimate and observed order from the three smallest steps (ratio 2)."""
+    order = sorted(range(len(dts)), key=lambda i: dts[i], reverse=True)
+    h = [dts[i] for i in order]
+    f = [values[i] for i in order]
+    if len(f) < 3 or not all(math.isfinite(x) for x in f[-3:]):
+        return {"estimate": math.nan, "order": math.nan, "status": "too few"}
+    if not all(abs(h[k] / h[k + 1] - 2.0) < 1e-9 for k in range(len(h) - 3, len(h) - 1)):
+        return {"estimate": math.nan, "order": math.nan, "status": "steps not halved"}
+    f1, f2, f3 = f[-3:]
+    scale = max(abs(f3), 1e-300)
+    d1, d2 = f1 - f2, f2 - f3
+    if abs(d1) <= ROUNDOFF_REL * scale and abs(d2) <= ROUNDOFF_REL * scale:
+        return {"estimate": f3, "order": math.inf, "status": "exact"}
+    if d2 == 0.0 or d1 / d2 <= 0.0:
+        # not monotone: no order; the finest value is the estimate, its spread the error
+        return {"estimate": f3, "order": math.nan, "status": "not monotone"}
+    p = math.log2(d1 / d2)
+    estimate = f3 - d2 / (2.0**p - 1.0) if p > 0.0 else f3
+    return {"estimate": estimate, "order": p, "status": "ok"}
+
+
+def tolerance(name: str) -> tuple[float, float]:
+    """(relative, absolute) tolerance of a figure at the default step."""
+    if "roll" in name:
+        return REL_TOL, ROLL_ABS_TOL_DEG
+    if "velocity" in name or "[m/s]" in name:
+        return REL_TOL, SPEED_ABS_TOL_MPS
+    return REL_TOL, 0.0
+
+
+def judge(
+    name: str, dts: list[float], values: list[float], default_dt: float, abs_only: float = 0.0
 ) -> dict[str, Any]:
-    """One drop at one dt: the figures of the table (or the error that stopped it)."""
-    g = 9.81
-    h = TOUCHDOWN_SPEED**2 / (2.0 * g)
-    log_every = max(1, math.ceil(1.0 / (MAX_LOG_RATE_HZ * dt) - 1e-9))
-    log_rate = 1.0 / (log_every * dt)
-    row: dict[str, Any] = {"dt_s": dt, "log_rate_hz": log_rate, "drop_height_m": h}
-    t0 = time.perf_counter()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        sim = Simulation(vehicle, terrain, dt=dt, targets=adaptation.motor_targets(vehicle))
-        q = adaptation.configuration(vehicle)
-        q[2] += h
-        try:
-            tr = sim.run(State(0.0, q, np.zeros(vehicle.nv)), duration, log_rate=log_rate)
-        except ul.UavlandError as exc:
-            row.update(ok=False, error=f"{type(exc).__name__}: {exc}", clean=False)
-            row["warnings"] = [str(w.message) for w in caught]
-            row["wall_total_s"] = time.perf_counter() - t0
-            return row
-    row["warnings"] = [str(w.message) for w in caught]
-    row["wall_total_s"] = time.perf_counter() - t0
-    row["ok"] = True
-    row["stable_step_s"] = sim.stable_step
-    mg = vehicle.total_mass * sim.physics.gravity
-    t = np.asarray(tr.time)
-    fn = np.asarray(tr.normal_force)
-    leg1 = [i for i, fp in enumerate(vehicle.footpads) if fp.leg == 1][0]
-    f1 = fn[:, leg1]
-    i_peak = int(np.argmax(f1))
-    touching = np.nonzero(f1 > 0.0)[0]
-    i_touch = int(touching[0]) if touching.size else -1
-    body = t > (t[i_touch] + BODY_AFTER_S) if i_touch >= 0 else np.zeros(t.size, bool)
-    tail = t >= t[-1] - TAIL_S
-    total = fn.sum(axis=1)
-    slip = np.asarray(tr.slip_speed)
-    vlin = np.asarray(tr.base_linear_velocity)
-    vang = np.asarray(tr.base_angular_velocity)
-    ebe = np.asarray(tr.energy_balance_error)
-    ke_touchdown = 0.5 * vehicle.total_mass * TOUCHDOWN_SPEED**2
-    contact = sim.physics.contact
-    rate = float(np.asarray(tr.contact)[i_touch, leg1, K.C_RATE]) if i_touch >= 0 else None
-    if contact.law == "kelvin-voigt" and rate is not None:
-        # dt -> 0 limit of the first-contact force: the elastic part is ~0 there.
-        row["leg1_touchdown_rate_mps"] = rate
-        row["leg1_kv_jump_limit_n"] = contact.damping * rate
-    steps = int(tr.meta["steps"])
-    row.update(
-        steps=steps,
-        samples=len(tr),
-        leg1_peak_n=float(f1[i_peak]),
-        leg1_peak_time_s=float(t[i_peak]),
-        leg1_touchdown_time_s=float(t[i_touch]) if i_touch >= 0 else None,
-        leg1_peak_at_first_contact_sample=bool(i_peak == i_touch),
-        leg1_body_peak_n=float(f1[body].max()) if body.any() else None,
-        peaks_all_legs_n=[float(x) for x in fn.max(axis=0)],
-        final_slip_speed_mps=float(slip[-1].max()),
-        final_base_speed_mps=float(np.linalg.norm(vlin[-1])),
-        final_base_rate_radps=float(np.linalg.norm(vang[-1])),
-        final_max_abs_v=float(np.max(np.abs(tr.v[-1]))),
-        final_contacts_active=int(np.asarray(tr.contact_active)[-1].sum()),
-        tail_total_normal_mean_over_mg=float(total[tail].mean() / mg),
-        tail_total_normal_std_over_mg=float(total[tail].std() / mg),
-        energy_balance_error_max_j=float(np.max(np.abs(ebe))),
-        energy_balance_error_max_rel_touchdown_ke=float(np.max(np.abs(ebe)) / ke_touchdown),
-        wall_loop_s=float(tr.meta["wall_time_s"]),
-        us_per_step=float(tr.meta["wall_time_s"]) / steps * 1e6,
+    """Richardson, and whether the value at the default step is within its tolerance."""
+    rich = richardson(dts, values)
+    out: dict[str, Any] = {"values": dict(zip([f"{d:g}" for d in dts], values, strict=True))}
+    out.update(rich)
+    if default_dt not in dts:
+        out["at_default"] = math.nan
+        out["within"] = None
+        return out
+    value = values[dts.index(default_dt)]
+    out["at_default"] = value
+    if abs_only > 0.0:
+        allowed = abs_only
+    else:
+        rel, absolute = tolerance(name)
+        allowed = max(rel * abs(rich["estimate"]), absolute)
+    error = abs(value - rich["estimate"]) if math.isfinite(rich["estimate"]) else math.nan
+    out["error_at_default"] = error
+    out["allowed"] = allowed
+    order_ok = rich["status"] == "exact" or (
+        rich["status"] == "ok" and rich["order"] >= MIN_ORDER - ORDER_SLACK
     )
-    reasons = []
-    if row["warnings"]:
-        reasons.append("stable-step warning")
-    if row["final_contacts_active"] != len(vehicle.footpads):
-        reasons.append(f"{row['final_contacts_active']} contacts at the end")
-    if row["final_slip_speed_mps"] >= SLIP_TOL:
-        reasons.append("slipping")
-    if row["final_base_speed_mps"] >= BASE_SPEED_TOL:
-        reasons.append("base moving")
-    if row["final_base_rate_radps"] >= BASE_RATE_TOL:
-        reasons.append("base rotating")
-    if row["tail_total_normal_std_over_mg"] >= CHATTER_TOL:
-        reasons.append("normal force fluctuating (chatter, or not settled yet)")
-    row["clean"] = not reasons
-    row["not_clean_because"] = reasons
-    return row
+    out["order_ok"] = order_ok
+    out["within"] = bool(math.isfinite(error) and error <= allowed)
+    return out
+
+
+def run(
+    dts: tuple[float, ...],
+    boundary_dts: tuple[float, ...],
+    slopes: tuple[float, ...],
+    say: Any,
+) -> dict[str, Any]:
+    landings: dict[str, Any] = {}
+    for name in LANDINGS:
+        per_dt = {}
+        for dt in dts:
+            per_dt[dt] = landing_figures(name, dt)
+            say(f"{name:11s} dt {dt:9.3g} s: {per_dt[dt]['wall_time_s']:6.1f} s")
+        names = list(per_dt[dts[0]]["figures"])
+        rows = {}
+        for fig in names:
+            values = [per_dt[dt]["figures"][fig] for dt in dts]
+            if fig.startswith("energy"):
+                impact = per_dt[dts[0]]["impact_energy_j"]
+                row = judge(fig, list(dts), values, DEFAULT_DT, abs_only=ENERGY_FRACTION * impact)
+                # the error itself is the figure: its limit is 0, the check is its size
+                row["error_at_default"] = row["at_default"]
+                row["within"] = bool(row["at_default"] <= row["allowed"])
+            else:
+                row = judge(fig, list(dts), values, DEFAULT_DT)
+            rows[fig] = row
+        overturned = {f"{dt:g}": per_dt[dt]["overturned"] for dt in dts}
+        landings[name] = {
+            "figures": rows,
+            "overturned": overturned,
+            "overturned_same_at_every_dt": len(set(overturned.values())) == 1,
+            "impact_energy_j": per_dt[dts[0]]["impact_energy_j"],
+            "wall_time_s": {f"{dt:g}": per_dt[dt]["wall_time_s"] for dt in dts},
+        }
+    boundaries: dict[str, Any] = {}
+    for slope in slopes:
+        values = []
+        for dt in boundary_dts:
+            start = time.perf_counter()
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", StableStepWarning)
+                b = boundary_at_slope(None, slope, ul.Physics.paper(), dt=dt)
+            values.append(math.nan if b is None else float(b))
+            say(
+                f"boundary {slope:4.1f} deg dt {dt:9.3g} s: {values[-1]:+.4f} m/s "
+                f"({time.perf_counter() - start:5.1f} s)"
+            )
+        row = judge(
+            f"boundary {slope:g} deg [m/s]",
+            list(boundary_dts),
+            values,
+            DEFAULT_DT,
+            abs_only=BOUNDARY_ABS_TOL_MPS,
+        )
+        boundaries[f"{slope:g}"] = row
+    return {"landings": landings, "boundaries": boundaries}
+
+
+def _cell(x: float, digits: int = 5) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    if isinstance(x, float) and math.isinf(x):
+        return "exact"
+    return f"{x:.{digits}g}"
+
+
+def table_rst(result: dict[str, Any], dts: tuple[float, ...], bdts: tuple[float, ...]) -> str:
+    """The convergence table(s) as reStructuredText list-tables."""
+    lines: list[str] = []
+
+    def table(title: str, columns: list[str], rows: list[list[str]]) -> None:
+        lines.extend([f".. list-table:: {title}", "   :header-rows: 1", ""])
+        for r, row in enumerate([columns, *rows]):
+            for c, cell in enumerate(row):
+                lines.append(("   * - " if c == 0 else "     - ") + (cell or " "))
+            del r
+        lines.append("")
+
+    head = [
+        "figure",
+        *[f"dt {d:g}" for d in dts],
+        "dt -> 0",
+        "order",
+        "error at default (allowed)",
+        "within",
+        "order >= 1",
+    ]
+    for name, land in result["landings"].items():
+        rows = []
+        for fig, row in land["figures"].items():
+            rows.append(
+                [
+                    fig,
+                    *[_cell(row["values"][f"{d:g}"]) for d in dts],
+                    _cell(row["estimate"]),
+                    _cell(row["order"], 3),
+                    f"{_cell(row['error_at_default'], 2)} ({_cell(row['allowed'], 2)})",
+                    "yes" if row["within"] else "NO",
+                    "yes" if row["order_ok"] else "NO",
+                ]
+            )
+        same = "yes" if land["overturned_same_at_every_dt"] else "NO"
+        first = next(iter(land["overturned"].values()))
+        rows.append(
+            [
+                "overturned",
+                *[str(v) for v in land["overturned"].values()],
+                str(first),
+                "",
+                "",
+                same,
+                "",
+            ]
+        )
+        table(f"{name} (impact energy {land['impact_energy_j']:.1f} J)", head, rows)
+    if result["boundaries"]:
+        bhead = [
+            "slope",
+            *[f"dt {d:g}" for d in bdts],
+            "dt -> 0",
+            "order",
+            "error at default (allowed)",
+            "within",
+            "order >= 1",
+        ]
+        rows = []
+        for slope, row in result["boundaries"].items():
+            rows.append(
+                [
+                    f"{slope} deg [m/s]",
+                    *[_cell(row["values"][f"{d:g}"]) for d in bdts],
+                    _cell(row["estimate"]),
+                    _cell(row["order"], 3),
+                    f"{_cell(row['error_at_default'], 2)} ({_cell(row['allowed'], 2)})",
+                    "yes" if row["within"] else "NO",
+                    "yes" if row["order_ok"] else "NO",
+                ]
+            )
+        table("stability boundary (first overturning vy towards +vy)", bhead, rows)
+    return "\n".join(lines)
+
+
+def write_docs(payload: dict[str, Any], rst: str) -> None:
+    """The table for docs/convergence.rst, and the whole result beside it."""
+    out = Path(__file__).resolve().parents[1] / "docs" / "_generated"
+    out.mkdir(exist_ok=True)
+    note = (
+        f".. generated by ``{payload['command'].strip()}`` on {payload['date']} "
+        f"({payload['wall_time_s']:.0f} s); do not edit\n\n"
+    )
+    (out / "convergence_table.rst").write_text(note + rst + "\n")
+    (out / "convergence.json").write_text(json.dumps(payload, indent=1, default=float) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--dts",
-        default=",".join(f"{d:g}" for d in DEFAULT_DTS),
-        help="comma-separated time steps [s]; the smallest is the reference",
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    ap.add_argument("--dts", type=_floats, default=DEFAULT_DTS)
+    ap.add_argument("--boundary-dts", type=_floats, default=DEFAULT_BOUNDARY_DTS)
+    ap.add_argument("--slopes", type=_floats, default=DEFAULT_SLOPES)
+    ap.add_argument("--no-boundary", action="store_true")
+    ap.add_argument("--write-docs", action="store_true")
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument(
+        "--from-json", type=Path, help="re-judge and re-render a saved result (no simulation)"
     )
-    parser.add_argument("--duration", type=float, default=1.0, help="simulated time [s]")
-    parser.add_argument("--json", action="store_true", help="print one JSON object last")
-    args = parser.parse_args(argv)
-    dts = sorted(float(x) for x in args.dts.split(",") if x.strip())
-    if not dts or args.duration <= TAIL_S:
-        parser.error(f"need at least one dt and --duration > {TAIL_S}")
-
-    started = now_iso()
+    args = ap.parse_args(argv)
+    if args.from_json is not None:
+        saved = json.loads(args.from_json.read_text().strip().splitlines()[-1])
+        for land in saved["landings"].values():
+            for fig, row in land["figures"].items():
+                dts_ = [float(k) for k in row["values"]]
+                vals = list(row["values"].values())
+                if fig.startswith("energy"):
+                    new = judge(fig, dts_, vals, DEFAULT_DT, abs_only=row["allowed"])
+                    new["error_at_default"] = new["at_default"]
+                    new["within"] = bool(new["at_default"] <= new["allowed"])
+                else:
+                    new = judge(fig, dts_, vals, DEFAULT_DT)
+                land["figures"][fig] = new
+        for slope, row in saved["boundaries"].items():
+            dts_ = [float(k) for k in row["values"]]
+            saved["boundaries"][slope] = judge(
+                slope, dts_, list(row["values"].values()), DEFAULT_DT, BOUNDARY_ABS_TOL_MPS
+            )
+        rst = table_rst(saved, tuple(saved["dts"]), tuple(saved["boundary_dts"]))
+        print(rst)
+        if args.write_docs:
+            write_docs(saved, rst)
+        return 0
     machine, vers = machine_info(), versions()
-    vehicle = ul.Vehicle.paper()
-    terrain = ul.Step(step_height=STEP_HEIGHT)
-    adaptation = ul.adapt(vehicle, terrain)
-    # Compile (or load) the kernel outside the timed runs.
-    drop(vehicle, terrain, adaptation, max(dts), 0.21 + TAIL_S)
-    rows = [drop(vehicle, terrain, adaptation, dt, args.duration) for dt in dts]
-    ref = rows[0] if rows[0].get("ok") else None
-    for row in rows:
-        if ref is not None and row.get("ok"):
-            row["leg1_peak_err_pct"] = 100.0 * (row["leg1_peak_n"] / ref["leg1_peak_n"] - 1.0)
-            if row["leg1_body_peak_n"] is not None and ref["leg1_body_peak_n"]:
-                row["leg1_body_peak_err_pct"] = 100.0 * (
-                    row["leg1_body_peak_n"] / ref["leg1_body_peak_n"] - 1.0
-                )
-    clean = [r["dt_s"] for r in rows if r.get("clean")]
-    largest_clean = max(clean) if clean else None
-    # The largest dt such that it and every smaller one are clean.
-    largest_clean_run = None
-    for r in rows:
-        if not r.get("clean"):
-            break
-        largest_clean_run = r["dt_s"]
-    within = [r["dt_s"] for r in rows if abs(r.get("leg1_peak_err_pct", math.inf)) <= 10.0]
-    within_body = [r["dt_s"] for r in rows if abs(r.get("leg1_body_peak_err_pct", math.inf)) <= 5.0]
-
-    lines = [
-        f"uavland drop-test time-step benchmark ({started}): Step(step_height={STEP_HEIGHT}), "
-        f"touchdown at {TOUCHDOWN_SPEED} m/s (drop h = {rows[0]['drop_height_m']:.4f} m), "
-        f"{args.duration:g} s",
-        *header_lines(machine, vers),
-        "every step logged; reference dt = "
-        f"{dts[0]:g} s; 'body' = leg-1 peak after the first {BODY_AFTER_S * 1e3:g} ms of contact",
-        "",
-        f"{'dt [s]':>8}{'F1 peak':>9}{'err':>8}{'F1 body':>9}{'err':>8}{'slip':>9}{'v_base':>9}"
-        f"{'w_base':>9}{'chatter':>9}{'Fn/mg':>7}{'E err':>8}{'E err':>7}{'loop':>7}"
-        f"{'us/st':>7}  clean",
-        f"{'':>8}{'[N]':>9}{'[%]':>8}{'[N]':>9}{'[%]':>8}{'[m/s]':>9}{'[m/s]':>9}"
-        f"{'[rad/s]':>9}{'[mg]':>9}{'tail':>7}{'[J]':>8}{'[KE]':>7}{'[s]':>7}{'':>7}",
-    ]
-    for r in rows:
-        if not r.get("ok"):
-            lines.append(f"{r['dt_s']:>8g}  FAILED: {r['error']}")
-            continue
-        body = r["leg1_body_peak_n"] or float("nan")
-        lines.append(
-            f"{r['dt_s']:>8g}{r['leg1_peak_n']:>9.1f}{r.get('leg1_peak_err_pct', 0.0):>+8.1f}"
-            f"{body:>9.1f}{r.get('leg1_body_peak_err_pct', 0.0):>+8.1f}"
-            f"{r['final_slip_speed_mps']:>9.1e}{r['final_base_speed_mps']:>9.1e}"
-            f"{r['final_base_rate_radps']:>9.1e}{r['tail_total_normal_std_over_mg']:>9.1e}"
-            f"{r['tail_total_normal_mean_over_mg']:>7.3f}{r['energy_balance_error_max_j']:>8.3f}"
-            f"{r['energy_balance_error_max_rel_touchdown_ke']:>7.1%}{r['wall_loop_s']:>7.2f}"
-            f"{r['us_per_step']:>7.1f}  "
-            + ("yes" if r["clean"] else "no: " + ", ".join(r["not_clean_because"]))
-        )
-    limits = [r["leg1_kv_jump_limit_n"] for r in rows if "leg1_kv_jump_limit_n" in r]
-    first_jump = all(r.get("leg1_peak_at_first_contact_sample", False) for r in rows if r["ok"])
-    lines += [
-        "",
-        f"largest clean dt: {largest_clean:g} s" if largest_clean else "largest clean dt: none",
-        "largest dt with it and every smaller dt clean: "
-        + (f"{largest_clean_run:g} s" if largest_clean_run else "none"),
-        "largest dt with the leg-1 peak within 10 % of the reference: "
-        + (f"{max(within):g} s" if within else "none"),
-        "largest dt with the leg-1 body peak within 5 % of the reference: "
-        + (f"{max(within_body):g} s" if within_body else "none"),
-        (
-            "the leg-1 peak is at the first contact step at every dt: the Kelvin-Voigt jump "
-            "D rate / (1 + dt D g_n) of the implicit damping, which falls with dt"
-            if first_jump
-            else "the leg-1 peak is not always at the first contact step"
-        ),
-        (
-            f"  (its dt -> 0 limit D x touchdown rate is {limits[0]:.0f} N at the reference dt)"
-            if first_jump and limits
-            else None
-        ),
-        "E err [KE]: the largest |energy_balance_error| over the touchdown kinetic energy "
-        f"{0.5 * vehicle.total_mass * TOUCHDOWN_SPEED**2:.1f} J; us/st: the stepping loop "
-        "logging every step",
-    ]
-    print("\n".join(x for x in lines if x is not None), flush=True)
+    for line in header_lines(machine, vers):
+        print(line, flush=True)
+    start = time.perf_counter()
+    slopes = () if args.no_boundary else tuple(args.slopes)
+    result = run(tuple(args.dts), tuple(args.boundary_dts), slopes, lambda s: print(s, flush=True))
+    elapsed = time.perf_counter() - start
+    rst = table_rst(result, tuple(args.dts), tuple(args.boundary_dts))
+    print(rst)
+    payload = {
+        "benchmark": "bench_dt",
+        "date": now_iso(),
+        "command": "python benchmarks/bench_dt.py " + " ".join(argv or sys.argv[1:]),
+        "default_dt": DEFAULT_DT,
+        "dts": list(args.dts),
+        "boundary_dts": list(args.boundary_dts),
+        "log_rate_hz": LOG_RATE_HZ,
+        "duration_s": DURATION_S,
+        "machine": machine,
+        "versions": vers,
+        "wall_time_s": elapsed,
+        **result,
+    }
+    if args.write_docs:
+        write_docs(payload, rst)
     if args.json:
-        print_json(
-            {
-                "benchmark": "bench_dt",
-                "date": started,
-                "machine": machine,
-                "versions": vers,
-                "terrain": terrain.describe(),
-                "touchdown_speed_mps": TOUCHDOWN_SPEED,
-                "duration_s": args.duration,
-                "thresholds": {
-                    "slip_mps": SLIP_TOL,
-                    "base_speed_mps": BASE_SPEED_TOL,
-                    "base_rate_radps": BASE_RATE_TOL,
-                    "chatter_mg": CHATTER_TOL,
-                },
-                "rows": rows,
-                "largest_clean_dt_s": largest_clean,
-                "largest_clean_dt_all_smaller_clean_s": largest_clean_run,
-                "largest_dt_peak_within_10pct_s": max(within) if within else None,
-                "largest_dt_body_peak_within_5pct_s": max(within_body) if within_body else None,
-            }
-        )
+        print_json(payload)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

@@ -14,18 +14,18 @@ b. uavland's full step: ``Simulation.run`` of the paper's UAV standing on flat g
    ``adapt()`` (twelve servos, four contacts, four absorbers), ``log_rate=10``, as
    ``wall_time_s / steps`` of the trajectory's meta, with the default ``dynamics="compiled"``
    (uavland's compiled ABA and the step kernel, a block of steps per call); for information,
-   the same run with ``dynamics="pinocchio"`` (``pin.aba`` from Python at every step) and the
-   bare loop of that path's two calls (``aba`` then ``step_kernel`` with ``sim._ints``,
-   ``sim._reals``, ``sim._work``), so that what ``run`` adds is visible;
+   the same run with ``dynamics="pinocchio"`` (``pin.aba`` from Python for each of the step's
+   solves, the reference path);
 c. MuJoCo's ``mj_step`` on the same vehicle (the URDF converted by MuJoCo, then a free joint,
    footpad spheres against a ground plane, position servos with damping on the motor joints
    and a spring-damper on each ankle standing in for its absorber), standing on the ground, at
    the same dt, in a Python loop (and, for information, ``mj_step(m, d, nstep=N)``'s C loop).
 
-Targets (from the project's issue): uavland's full step <= 1.5 x the lone ``pin.aba`` call and
-<= 0.6 x MuJoCo's ``mj_step``. A miss is reported (exit code 0) unless ``--strict``.
-A profile of the step by pieces (kernel call, numba dispatch, ``aba``, the effective-mass
-refresh, ``run``'s bookkeeping) says where the time goes.
+Targets (issue 15, which added the contacts' sub-steps): uavland's full step <= 1.2 x the lone
+``pin.aba`` call and <= 0.5 x MuJoCo's ``mj_step``. A miss is reported (exit code 0) unless
+``--strict``. A profile of the step by pieces (the compiled block, its ABA, one step's stages
+as separate calls, numba's dispatch, the effective-mass refresh, ``run``'s bookkeeping) says
+where the time goes.
 """
 
 from __future__ import annotations
@@ -71,8 +71,8 @@ except ImportError:  # pragma: no cover - reported as a skipped comparison
     mujoco = None
 
 #: The issue's targets.
-TARGET_VS_ABA = 1.5
-TARGET_VS_MUJOCO = 0.6
+TARGET_VS_ABA = 1.2
+TARGET_VS_MUJOCO = 0.5
 #: Logging rate of the timed run() [Hz] (the issue's "low rate").
 LOG_RATE_HZ = 10.0
 #: Simulated time to let the vehicle settle on the ground before the steady-state blocks [s].
@@ -359,24 +359,6 @@ def time_run(sim: Simulation, q0: np.ndarray, n: int) -> tuple[float, dict[str, 
     }
 
 
-def time_loop(sim: Simulation, q: np.ndarray, v: np.ndarray, n: int) -> float:
-    """b'. us per iteration of run()'s two calls: a = aba(...); step_kernel(...) (q, v advance)."""
-    model, data = sim.model, sim.data
-    ints, reals, work = sim._ints, sim._reals, sim._work
-    dt = sim.dt
-    tau = np.zeros(model.nv)
-    step, aba = K.step_kernel, pin.aba
-    status = step(q, v, np.zeros(model.nv), tau, ints, reals, work, dt, False)
-    t0 = time.perf_counter()
-    for _ in range(n):
-        a = aba(model, data, q, v, tau)
-        status = step(q, v, a, tau, ints, reals, work, dt, True)
-    elapsed = time.perf_counter() - t0
-    if status != K.STATUS_OK:
-        raise RuntimeError(f"the bare loop diverged (status {status})")
-    return elapsed / n * 1e6
-
-
 def time_mujoco(mj: MuJoCoBench, n: int) -> tuple[float, dict[str, Any]]:
     """c. us per mj_step call from a Python loop; and the contact and solver state at the end."""
     m, d, step = mj.model, mj.data, mujoco.mj_step
@@ -407,70 +389,65 @@ def _aba_loop(q, v, tau, a, ints, reals, work, n):  # type: ignore[no-untyped-de
 
 
 @nb.njit(cache=False)
-def _noop_kernel(q, v, a, tau, ints, reals, work, dt, advance):
-    """Same signature as step_kernel, no work: the cost of crossing into numba."""
+def _noop6(state, a, ints, reals, work, flag):  # type: ignore[no-untyped-def]
+    """Same arguments as uavland.aba.compute, no work: the cost of crossing into numba."""
     return 0
+
+
+@nb.njit(cache=False)
+def _compute_loop(state, a, ints, reals, work, n):  # type: ignore[no-untyped-def]
+    """n evaluations of one step's stages at the same state, in a compiled loop."""
+    for _ in range(n):
+        compiled.compute(state, a, ints, reals, work, False)
 
 
 def profile_pieces(
     sim: Simulation, q: np.ndarray, v: np.ndarray, n: int, log_every: int, refresh_every: int
 ) -> dict[str, float]:
-    """us per call of each piece of run()'s step (a copy of the state; nothing advances)."""
+    """us per call of each piece of run()'s step (on copies; nothing is kept)."""
     model, data = sim.model, sim.data
-    ints, reals, work = sim._ints, sim._reals, sim._work
-    dt = sim.dt
-    qq, vv = q.copy(), v.copy()
-    tau = np.zeros(model.nv)
-    zero = np.zeros(model.nv)
-    step = K.step_kernel
+    ints, reals = sim._ints, sim._reals
+    work = sim._work.copy()
     out: dict[str, float] = {}
-
-    step(qq, vv, zero, tau, ints, reals, work, dt, False)
-    # The compiled path: n steps in one call (ABA + kernel), and its ABA alone.
-    packed = np.concatenate([qq, vv, tau])
+    # The compiled path: n steps in one call, from the standing state.
+    packed = np.concatenate([q, v, np.zeros(model.nv)])
     acc = np.zeros(model.nv)
-    work_copy = work.copy()
-    compiled.advance(packed, acc, ints, reals, work_copy, 10)  # compile / warm
-    packed = np.concatenate([qq, vv, tau])
-    step(
-        packed[: model.nq],
-        packed[model.nq : model.nq + model.nv],
-        zero,
-        packed[model.nq + model.nv :],
-        ints,
-        reals,
-        work_copy,
-        dt,
-        False,
-    )
+    compiled.compute(packed, acc, ints, reals, work, False)
+    start_work = work.copy()
+    compiled.advance(packed, acc, ints, reals, work, 10)  # compile / warm
+    packed = np.concatenate([q, v, np.zeros(model.nv)])
+    work[:] = start_work
+    compiled.compute(packed, acc, ints, reals, work, False)
     t0 = time.perf_counter()
-    failed = compiled.advance(packed, acc, ints, reals, work_copy, n)
+    failed = compiled.advance(packed, acc, ints, reals, work, n)
     out["compiled_advance"] = (time.perf_counter() - t0) / n * 1e6
     if failed:
         raise RuntimeError("the compiled block diverged while profiled")
-    _aba_loop(qq, vv, tau, acc, ints, reals, work_copy, 10)
+    # One step's stages (forces, ABA, contacts with their sub-steps, the second and third
+    # solves) at the same state, without the update: the step less stage_advance.
+    packed = np.concatenate([q, v, np.zeros(model.nv)])
+    work[:] = start_work
+    _compute_loop(packed, acc, ints, reals, work, 10)
+    work[:] = start_work
     t0 = time.perf_counter()
-    _aba_loop(qq, vv, tau, acc, ints, reals, work_copy, n)
+    _compute_loop(packed, acc, ints, reals, work, n)
+    out["compiled_compute"] = (time.perf_counter() - t0) / n * 1e6
+    out["substeps_standing"] = float(work[ints[K.W_ENERGY] + K.E_NSUB])
+    tau = np.zeros(model.nv)
+    _aba_loop(q.copy(), v.copy(), tau, acc, ints, reals, work, 10)
+    t0 = time.perf_counter()
+    _aba_loop(q.copy(), v.copy(), tau, acc, ints, reals, work, n)
     out["compiled_aba"] = (time.perf_counter() - t0) / n * 1e6
-    step(qq, vv, zero, tau, ints, reals, work, dt, False)
-    # The kernel with advance=True and a = 0: all of its work (v stays, q moves by dt v ~ 0).
     t0 = time.perf_counter()
     for _ in range(n):
-        step(qq, vv, zero, tau, ints, reals, work, dt, True)
-    out["kernel_call"] = (time.perf_counter() - t0) / n * 1e6
-
-    if hasattr(K, "kinematics"):  # the kernel's first part: placements and velocities
-        kin = K.kinematics
-        t0 = time.perf_counter()
-        for _ in range(n):
-            kin(qq, vv, ints, reals, work)
-        out["kernel.kinematics_call"] = (time.perf_counter() - t0) / n * 1e6
-
-    noop = _noop_kernel
+        K.kinematics(q, v, ints, reals, work)
+    out["kernel.kinematics_call"] = (time.perf_counter() - t0) / n * 1e6
+    noop = _noop6
     t0 = time.perf_counter()
     for _ in range(n):
-        noop(qq, vv, zero, tau, ints, reals, work, dt, True)
-    out["numba_dispatch_9_args"] = (time.perf_counter() - t0) / n * 1e6
+        noop(packed, acc, ints, reals, work, False)
+    out["numba_dispatch_6_args"] = (time.perf_counter() - t0) / n * 1e6
+    qq = q.copy()
 
     # The pieces below use simulation internals beyond the brief's; each is skipped (and
     # counted as zero) if a refactoring renamed what it needs.
@@ -535,10 +512,8 @@ def main(argv: list[str] | None = None) -> int:
     sim_pin = build_uavland(dt, dynamics="pinocchio")[2]
     q_st, v_st = standing_state(sim, q0)
     tau_st = np.zeros(sim.model.nv)
-    zero = np.zeros(sim.model.nv)
-    args_k = (sim._ints, sim._reals, sim._work, dt, False)
-    K.step_kernel(q_st.copy(), v_st.copy(), zero, tau_st, *args_k)  # tau at the standing state
-    loop_q, loop_v = q_st.copy(), v_st.copy()
+    K.kinematics(q_st, v_st, sim._ints, sim._reals, sim._work)
+    K.stage_forces(q_st, v_st, tau_st, sim._ints, sim._reals, sim._work, False)  # standing tau
     log_every = max(1, int(round(1.0 / (LOG_RATE_HZ * dt))))
     refresh_every = max(1, int(round(EFFECTIVE_MASS_REFRESH_S / dt)))
     checks: dict[str, Any] = {
@@ -571,7 +546,7 @@ def main(argv: list[str] | None = None) -> int:
             raise RuntimeError(f"the MuJoCo model's mass matrix differs from pin's: {c}")
     mj = mjs.get("mujoco")
 
-    blocks = ["aba", "run", "run_pin", "loop", *mjs]
+    blocks = ["aba", "run", "run_pin", *mjs]
     res: dict[str, list[float]] = {b: [] for b in blocks}
     res["mujoco_nstep"] = []
     pieces: dict[str, list[float]] = {}
@@ -589,8 +564,6 @@ def main(argv: list[str] | None = None) -> int:
                 got[b], run_info = time_run(sim, q0, n)
             elif b == "run_pin":
                 got[b], _ = time_run(sim_pin, q0, n)
-            elif b == "loop":
-                got[b] = time_loop(sim, loop_q, loop_v, n)
             else:
                 got[b], mj_state = time_mujoco(mjs[b], n)
                 mj_states.setdefault(b, []).append(mj_state)
@@ -608,10 +581,9 @@ def main(argv: list[str] | None = None) -> int:
     per_round = {
         "run_over_aba": [r / a for r, a in zip(res["run"], res["aba"], strict=True)],
         "run_pin_over_aba": [r / a for r, a in zip(res["run_pin"], res["aba"], strict=True)],
-        "loop_over_aba": [r / a for r, a in zip(res["loop"], res["aba"], strict=True)],
     }
     for key in mjs:
-        for num in ("run", "run_pin", "loop"):
+        for num in ("run", "run_pin"):
             per_round[f"{num}_over_{key}"] = [
                 r / m for r, m in zip(res[num], res[key], strict=True)
             ]
@@ -626,18 +598,13 @@ def main(argv: list[str] | None = None) -> int:
         "run_over_aba": {"target": TARGET_VS_ABA, "ratio": r_aba},
         "run_over_mujoco": {"target": TARGET_VS_MUJOCO, "ratio": r_mj},
     }
-    for key in ("run_pin_over_aba", "loop_over_aba"):
+    for key in ("run_pin_over_aba",):
         targets[key] = {
             "target": TARGET_VS_ABA,
             "ratio": ratios[key]["median"],
             "informational": True,
         }
-    for key in (
-        "run_pin_over_mujoco",
-        "loop_over_mujoco",
-        "run_over_mujoco_fused",
-        "loop_over_mujoco_fused",
-    ):
+    for key in ("run_pin_over_mujoco", "run_over_mujoco_fused"):
         if key in ratios:
             targets[key] = {
                 "target": TARGET_VS_MUJOCO,
@@ -653,20 +620,14 @@ def main(argv: list[str] | None = None) -> int:
     # Where a step of the default (compiled) run() goes.
     profile = {
         "compiled_aba": pm["compiled_aba"],
-        "step_kernel_compute": pm["compiled_advance"] - pm["compiled_aba"],
+        "stages_less_aba": pm["compiled_compute"] - pm["compiled_aba"],
+        "update_and_block": pm["compiled_advance"] - pm["compiled_compute"],
         "refresh_amortised": pm.get("refresh_effective_masses_call", 0.0) / refresh_every,
         "proximity_test_amortised": pm.get("proximity_test_call", 0.0) / refresh_every,
     }
     accounted = sum(profile.values())
     profile["unattributed"] = med["run"] - accounted
     profile["run_measured"] = med["run"]
-    # And of the pin.aba path's bare loop, for comparison.
-    profile_pin = {
-        "pin_aba": med["aba"],
-        "kernel_call": pm["kernel_call"],
-        "of_which_numba_dispatch": pm["numba_dispatch_9_args"],
-        "loop_glue": med["loop"] - med["aba"] - pm["kernel_call"],
-    }
     budget = {
         "aba_target_us": TARGET_VS_ABA * med["aba"],
         "mujoco_target_us": TARGET_VS_MUJOCO * med["mujoco"] if "mujoco" in med else None,
@@ -719,7 +680,6 @@ def main(argv: list[str] | None = None) -> int:
         ("aba", "a.  pin.aba, lone call"),
         ("run", "b.  uavland Simulation.run (full step)"),
         ("run_pin", "b'. run, dynamics='pinocchio' (info)"),
-        ("loop", "b''. its bare loop, pin.aba + step_kernel"),
         ("mujoco", "c.  MuJoCo mj_step (Python loop)"),
         ("mujoco_nstep", "c'. MuJoCo mj_step(nstep=N) (C loop, info)"),
         ("mujoco_fused", "c''. MuJoCo mj_step, static bodies fused"),
@@ -736,11 +696,8 @@ def main(argv: list[str] | None = None) -> int:
         ("run_over_aba", "uavland run / aba"),
         ("run_over_mujoco", "uavland run / MuJoCo"),
         ("run_pin_over_aba", "run pinocchio / aba (info)"),
-        ("loop_over_aba", "bare loop / aba (info)"),
         ("run_pin_over_mujoco", "run pinocchio / MuJoCo (info)"),
-        ("loop_over_mujoco", "bare loop / MuJoCo (info)"),
         ("run_over_mujoco_fused", "uavland run / fused (info)"),
-        ("loop_over_mujoco_fused", "bare loop / fused (info)"),
     ]
     for key, label in rlabels:
         if key not in targets or targets[key]["ratio"] is None:
@@ -762,13 +719,15 @@ def main(argv: list[str] | None = None) -> int:
     rows = [
         ("compiled ABA (uavland.aba.aba_world)", profile["compiled_aba"], ""),
         (
-            "step kernel (compiled block - its ABA)",
-            profile["step_kernel_compute"],
-            (
-                f"kinematics alone, as its own call: {pm['kernel.kinematics_call']:.2f} us"
-                if "kernel.kinematics_call" in pm
-                else ""
-            ),
+            "the other stages (forces, contacts, solves)",
+            profile["stages_less_aba"],
+            f"{pm['substeps_standing']:.0f} contact sub-steps a step standing; kinematics "
+            f"alone, as its own call: {pm['kernel.kinematics_call']:.2f} us",
+        ),
+        (
+            "the update, and the block's loop",
+            profile["update_and_block"],
+            f"numba dispatch of one call: {pm['numba_dispatch_6_args']:.2f} us",
         ),
         (
             f"effective-mass refresh, 1 per {refresh_every} steps",
@@ -785,18 +744,6 @@ def main(argv: list[str] | None = None) -> int:
     ]
     lines += ["", "where one run() step goes (us/step, medians):"]
     for label, value, note in rows:
-        lines.append(f"  {label:<44}{value:7.2f}" + (f"   ({note})" if note else ""))
-    rows_pin = [
-        ("pin.aba", profile_pin["pin_aba"], ""),
-        (
-            "step_kernel call",
-            profile_pin["kernel_call"],
-            f"numba dispatch of its 9 args alone: {profile_pin['of_which_numba_dispatch']:.2f} us",
-        ),
-        ("loop glue (bare loop - aba - kernel)", profile_pin["loop_glue"], ""),
-    ]
-    lines += ["", "the pin.aba path's bare loop, for comparison (us/step, medians):"]
-    for label, value, note in rows_pin:
         lines.append(f"  {label:<44}{value:7.2f}" + (f"   ({note})" if note else ""))
     lines += [
         "",
@@ -829,7 +776,6 @@ def main(argv: list[str] | None = None) -> int:
                 "targets": targets,
                 "all_targets_pass": ok,
                 "profile_us_per_step": profile,
-                "profile_pin_path_us_per_step": profile_pin,
                 "pieces_us_per_call": {k: summary(v) for k, v in pieces.items()},
                 "budget_us": budget,
                 "checks": checks,

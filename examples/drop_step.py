@@ -13,12 +13,13 @@ import argparse
 import numpy as np
 
 import uavland as ul
+from uavland.constants import DEFAULT_DT
 from uavland.simulation import Simulation, State
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--terrain", default="step:0.05", help="terrain spec, e.g. slope:10")
 parser.add_argument("--vz", type=float, default=1.5, help="descent speed at touchdown [m/s]")
-parser.add_argument("--dt", type=float, default=2e-4, help="time step [s]")
+parser.add_argument("--dt", type=float, default=DEFAULT_DT, help="time step [s]")
 args = parser.parse_args()
 
 vehicle = ul.Vehicle.paper()
@@ -26,16 +27,25 @@ terrain = ul.parse_terrain(args.terrain)
 adaptation = ul.adapt(vehicle, terrain)
 q0 = adaptation.configuration(vehicle)
 q0[2] += args.vz**2 / (2 * 9.81)  # free fall to the touchdown speed [m]
-sim = Simulation(vehicle, terrain, dt=args.dt, targets=adaptation.motor_targets(vehicle))
+sim = Simulation(
+    vehicle, terrain, ul.Physics.paper(), dt=args.dt, targets=adaptation.motor_targets(vehicle)
+)
 traj = sim.run(State(0.0, q0, np.zeros(vehicle.nv)), duration=1.0)
 
 fn = traj.normal_force
-first = np.flatnonzero(traj.contact_active.any(axis=1))
+touchdown = traj.touchdown_times  # located inside the step by the engine (NaN: never)
 print(f"drop on {terrain.describe()} at {args.vz} m/s, dt = {args.dt:g} s")
-print(f"  touchdown at {traj.time[first[0]]:.3f} s" if first.size else "  no touchdown")
+if np.isfinite(touchdown).any():
+    print(f"  touchdown at {np.nanmin(touchdown):.4f} s")
+else:
+    print("  no touchdown")
+# the peaks: the supremum of each footpad's normal law over the run, kept by the engine at
+# every sub-step (a logged sample would miss the Kelvin-Voigt jump at touchdown)
 for leg in range(4):
-    i = int(np.argmax(fn[:, leg]))
-    print(f"  leg {leg + 1}: peak normal force {fn[i, leg]:7.1f} N at {traj.time[i]:.3f} s")
+    print(
+        f"  leg {leg + 1}: peak normal force {traj.peak_normal_force[leg]:7.1f} N "
+        f"at {traj.peak_normal_force_time[leg]:.4f} s"
+    )
 print(
     f"  final roll (paper) {traj.roll_deg[-1]:+.3f} deg, strokes {np.round(traj.stroke[-1], 4)} m"
 )

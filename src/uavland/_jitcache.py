@@ -2,7 +2,7 @@
 
 numba (``cache=True``) checks a cached function against its *own* source file only. A
 compiled function that calls compiled functions of *other* files (``aba.advance`` calls
-``kernel.step_kernel``, which calls ``contact.stribeck_scalar`` and the absorber laws) keeps
+``kernel.stage_contacts``, which calls ``contact_step.footpads_step`` and the laws) keeps
 its cached copy of them after they change: stale physics, silently (seen here: an edit of
 the kernel's servo law did not reach ``aba.advance``). This module treats the compiled modules
 as one unit: a digest of their sources (and numba's version) is stored beside each cache
@@ -24,7 +24,9 @@ log = logging.getLogger("uavland")
 #: The modules holding numba-compiled functions (all imported by ``uavland/__init__``).
 COMPILED_MODULES = (
     "uavland.absorber",
+    "uavland.actuators",
     "uavland.contact",
+    "uavland.contact_step",
     "uavland.kernel",
     "uavland.aba",
     "uavland.stability",
@@ -87,7 +89,7 @@ def refresh(modules: Sequence[ModuleType]) -> int:
 
 #: The compiled entry points whose cache files tell whether the engine is compiled already:
 #: (module, function) of the step loop and its kernel (everything else compiles with them).
-ENGINE_ENTRY_POINTS = (("uavland.aba", "advance"), ("uavland.kernel", "step_packed"))
+ENGINE_ENTRY_POINTS = (("uavland.aba", "advance"), ("uavland.aba", "compute"))
 #: What the first compile costs on this project's 2-core reference machine (measured with
 #: ``uavland warmup`` on an empty cache, see docs/installation.rst) [s].
 COLD_COMPILE_S = 20.0

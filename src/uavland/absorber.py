@@ -65,6 +65,36 @@ class AbsorberParams:
 
 
 @nb.njit(cache=True)
+def absorber_force_parts_scalar(
+    stroke: float,
+    rate: float,
+    max_stroke: float,
+    stiffness: float,
+    damping: float,
+    preload: float,
+    stop_k: float,
+    stop_d: float,
+) -> tuple[float, float]:
+    """Absorber force [N] (positive pushing the attachments apart) and its dissipative part [N].
+
+    The dissipative part is the damping: D delta_dot, plus the stops' D_stop delta_dot while one
+    is engaged; the rest is the elastic force of :func:`absorber_energy_scalar`'s energy.
+    """
+    spring = preload + stiffness * stroke
+    stop = stop_k * stroke
+    dissipative = damping * rate
+    if stop < spring:  # on the extension stop
+        elastic = stop
+        dissipative += stop_d * rate
+    else:
+        elastic = spring
+    if stroke > max_stroke:  # on the compression stop
+        elastic += stop_k * (stroke - max_stroke)
+        dissipative += stop_d * rate
+    return elastic + dissipative, dissipative
+
+
+@nb.njit(cache=True)
 def absorber_force_scalar(
     stroke: float,
     rate: float,
@@ -76,14 +106,9 @@ def absorber_force_scalar(
     stop_d: float,
 ) -> float:
     """Absorber force [N], positive pushing the attachments apart."""
-    spring = preload + stiffness * stroke
-    stop = stop_k * stroke
-    force = (stop if stop < spring else spring) + damping * rate
-    if stop < spring:
-        force += stop_d * rate
-    if stroke > max_stroke:
-        force += stop_k * (stroke - max_stroke) + stop_d * rate
-    return force
+    return absorber_force_parts_scalar(
+        stroke, rate, max_stroke, stiffness, damping, preload, stop_k, stop_d
+    )[0]
 
 
 @nb.njit(cache=True)

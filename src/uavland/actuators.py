@@ -12,6 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+import numba as nb
+
 from uavland.contact import _check
 from uavland.errors import ParameterError
 
@@ -39,3 +41,26 @@ class ServoParams:
         _check("kd", self.kd, positive=True)
         if self.torque_limit is not None:
             _check("torque_limit", self.torque_limit, positive=True, allow_zero=False)
+
+
+@nb.njit(cache=True)
+def servo_torque_scalar(
+    kp: float,
+    kd: float,
+    target: float,
+    angle: float,
+    rate: float,
+    feedforward: float,
+    torque_limit: float,
+) -> float:
+    """Torque of one servo [N m]: clip(Kp (q* - q) - Kd q_dot + tau_ff, -tau_max, tau_max).
+
+    The step applies the Kd term's implicit part through the armature (see the module
+    docstring); this is the torque at the state.
+    """
+    torque = kp * (target - angle) - kd * rate + feedforward
+    if torque > torque_limit:
+        return torque_limit
+    if torque < -torque_limit:
+        return -torque_limit
+    return torque

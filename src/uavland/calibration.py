@@ -32,6 +32,7 @@ from uavland.errors import ParameterError, StableStepWarning
 from uavland.paper import target
 from uavland.physics import Physics
 from uavland.scenarios import drop_test, landing_case
+from uavland.simulation import DEFAULT_DT
 from uavland.terrain import Step
 from uavland.vehicle.model import Vehicle
 
@@ -66,7 +67,7 @@ def landing_is_stable(
     *,
     gear: str = "adaptive",
     duration: float = BOUNDARY_DURATION_S,
-    dt: float = 2e-4,
+    dt: float = DEFAULT_DT,
 ) -> bool:
     """Whether a landing from touchdown at 1.5 m/s descent and ``vy`` stays up (d_min > 0)."""
     result = _quiet(
@@ -94,6 +95,7 @@ def boundary_at_slope(
     resolution: float = BOUNDARY_RESOLUTION_MPS,
     scan: float = BOUNDARY_SCAN_MPS,
     gear: str = "adaptive",
+    dt: float = DEFAULT_DT,
 ) -> float | None:
     """The first stable-to-overturned transition from vy = 0 towards ``sign`` [m/s].
 
@@ -106,11 +108,11 @@ def boundary_at_slope(
     stable_vy = 0.0
     vy = scan
     while vy <= vy_max + 1e-12:
-        if not landing_is_stable(vehicle, slope_deg, sign * vy, physics, gear=gear):
+        if not landing_is_stable(vehicle, slope_deg, sign * vy, physics, gear=gear, dt=dt):
             lo, hi = stable_vy, vy
             while hi - lo > resolution:
                 mid = 0.5 * (lo + hi)
-                if landing_is_stable(vehicle, slope_deg, sign * mid, physics, gear=gear):
+                if landing_is_stable(vehicle, slope_deg, sign * mid, physics, gear=gear, dt=dt):
                     lo = mid
                 else:
                     hi = mid
@@ -120,7 +122,7 @@ def boundary_at_slope(
     return None
 
 
-def leg1_step_peak(vehicle: Vehicle | None, physics: Physics, dt: float = 2e-4) -> float:
+def leg1_step_peak(vehicle: Vehicle | None, physics: Physics, dt: float = DEFAULT_DT) -> float:
     """Leg-1 peak normal force of the paper's drop on the 0.05 m step [N]."""
     result = _quiet(
         drop_test, vehicle, Step(step_height=0.05), duration=0.4, dt=dt, physics=physics
@@ -222,10 +224,15 @@ def calibrate(
 
     notes: list[str] = []
     for _ in range(max(1, rounds)):
-        d = _root_or_best(peak_residual, damping_bounds, 0.5, "contact.damping", notes)
+        d = _root_or_keep(
+            peak_residual, damping_bounds, 0.5, "contact.damping", notes, current.contact.damping
+        )
         current = with_damping(current, d)
-        mu = _root_or_best(boundary_residual, mu_bounds, 1e-3, "friction.mu_s", notes)
-        current = with_friction(current, mu)
+        mu = _root_or_keep(
+            boundary_residual, mu_bounds, 1e-3, "friction.mu_s", notes, current.friction.mu_s
+        )
+        if mu != current.friction.mu_s:
+            current = with_friction(current, mu)
     peak = leg1_step_peak(vehicle, current)
     boundary = boundary_at_slope(vehicle, 0.0, current)
     figures = {
@@ -255,10 +262,21 @@ def calibrate(
     )
 
 
-def _root_or_best(
-    fn: Any, bounds: tuple[float, float], xtol: float, name: str, notes: list[str]
+def _root_or_keep(
+    fn: Any,
+    bounds: tuple[float, float],
+    xtol: float,
+    name: str,
+    notes: list[str],
+    keep: float,
 ) -> float:
-    """Brent's root of fn on bounds; without a sign change, the end with the smaller residual."""
+    """Brent's root of fn on bounds; without a sign change, ``keep`` (the starting value).
+
+    An end of the interval is no better a value when the figure cannot be reached inside it:
+    the residual at the end is only the nearest miss of an unreachable target, and a bound
+    is a choice of the search, not of the physics. So the starting value stays, and the note
+    says why.
+    """
     lo, hi = bounds
     f_lo, f_hi = fn(lo), fn(hi)
     if f_lo == 0.0:
@@ -266,12 +284,11 @@ def _root_or_best(
     if f_hi == 0.0:
         return float(hi)
     if f_lo * f_hi > 0.0:
-        best = lo if abs(f_lo) < abs(f_hi) else hi
         notes.append(
             f"{name}: no root in [{lo:g}, {hi:g}] (residuals {f_lo:+.4g}, {f_hi:+.4g}); "
-            f"kept the closer end, {best:g}"
+            f"kept the starting value, {keep:g}"
         )
-        return float(best)
+        return float(keep)
     return float(brentq(fn, lo, hi, xtol=xtol, rtol=1e-6))
 
 

@@ -18,11 +18,21 @@ from typing import Any
 import numpy as np
 
 from uavland._version import __version__
+from uavland.constants import DEFAULT_DT
 from uavland.errors import AdaptationError, ModelError, ParameterError, UavlandError
 
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
+
+
+class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows each option's default, except where there is none to show (None, a flag's False)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None or action.default is False or action.help is None:
+            return action.help
+        return super()._get_help_string(action)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -32,7 +42,7 @@ class _Parser(argparse.ArgumentParser):
     """
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
-        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        kwargs.setdefault("formatter_class", _DefaultsFormatter)
         super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> None:  # type: ignore[override]
@@ -367,7 +377,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     p = sub.add_parser("info", help="print a summary of the vehicle model")
-    p.add_argument("--gear", choices=("adaptive", "conventional"), default="adaptive")
+    p.add_argument(
+        "--gear", choices=("adaptive", "conventional"), default="adaptive", help="landing gear"
+    )
     p.add_argument("--urdf", help="summarise this URDF instead of the paper's UAV")
     p.add_argument("--contact-frames", help="comma-separated contact frame names (with --urdf)")
     p.add_argument("--contact-radius", type=float, default=0.0, help="contact sphere radius [m]")
@@ -376,7 +388,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("urdf", help="write the URDF of the paper's UAV")
     p.add_argument("--out", required=True, type=Path, help="output file")
-    p.add_argument("--gear", choices=("adaptive", "conventional"), default="adaptive")
+    p.add_argument(
+        "--gear", choices=("adaptive", "conventional"), default="adaptive", help="landing gear"
+    )
     p.set_defaults(func=_cmd_urdf)
 
     p = sub.add_parser("adapt", help="leg adjustment for a terrain (paper section 3.1)")
@@ -388,16 +402,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--terrain", default="step:0.05", help="flat | step:H | slope:DEG | ...")
     p.add_argument("--vz", type=float, default=1.5, help="descent speed at touchdown [m/s]")
     p.add_argument("--vy", type=float, default=0.0, help="horizontal speed along +y [m/s]")
-    p.add_argument("--gear", choices=("adaptive", "conventional"), default="adaptive")
+    p.add_argument(
+        "--gear", choices=("adaptive", "conventional"), default="adaptive", help="landing gear"
+    )
     p.add_argument("--duration", type=float, default=2.0, help="simulated time [s]")
-    p.add_argument("--dt", type=float, default=2e-4, help="time step [s]")
+    p.add_argument("--dt", type=float, default=DEFAULT_DT, help="time step [s]")
     p.add_argument(
         "--start",
         choices=("drop", "touchdown"),
         default="drop",
         help="free fall from h = vz^2/(2g), or footpads on the surface",
     )
-    p.add_argument("--log-rate", type=float, default=1000.0, help="logging rate [Hz]")
+    p.add_argument(
+        "--log-rate",
+        type=float,
+        default=None,
+        help="logging rate [Hz]; default 1 kHz, or the nearest rate below it that is a whole "
+        "number of steps",
+    )
     p.add_argument("--save", type=Path, help="save the trajectory (.npz)")
     p.add_argument("--plot", type=Path, help="save Figure 7-style curves (.png, .pdf)")
     p.add_argument("--html", type=Path, help="save a browser replay (self-contained .html)")
@@ -406,7 +428,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=_positive_int,
         default=1,
         metavar="N",
-        help="animate every N-th logged sample in the --html replay (a smaller page; default 1)",
+        help="animate every N-th logged sample in the --html replay (a smaller page)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_drop)
@@ -422,13 +444,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=_positive_int,
         default=1,
         metavar="N",
-        help="animate every N-th logged sample: N times fewer keyframes (default 1)",
+        help="animate every N-th logged sample: N times fewer keyframes",
     )
     p.add_argument(
         "--speed",
         type=float,
         default=1.0,
-        help="playback speed: 1 real time, 0.1 ten times slower (default 1)",
+        help="playback speed: 1 real time, 0.1 ten times slower",
     )
     p.add_argument("--no-forces", action="store_true", help="do not draw the contact forces")
     p.set_defaults(func=_cmd_replay)
@@ -470,17 +492,15 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=V",
         help="set a parameter on the baseline first (the same names); repeat for more",
     )
-    p.add_argument("--slope", type=float, default=0.0, help="slope [deg] (default 0)")
+    p.add_argument("--slope", type=float, default=0.0, help="slope [deg]")
     p.add_argument(
-        "--negative", action="store_true", help="the boundary at negative vy (default positive)"
-    )
-    p.add_argument("--gear", choices=("adaptive", "conventional"), default="adaptive")
-    p.add_argument(
-        "--vy-max", type=float, default=6.0, help="highest |vy| searched [m/s] (default 6)"
+        "--negative", action="store_true", help="search towards negative vy instead of positive"
     )
     p.add_argument(
-        "--resolution", type=float, default=0.01, help="bisection resolution [m/s] (0.01)"
+        "--gear", choices=("adaptive", "conventional"), default="adaptive", help="landing gear"
     )
+    p.add_argument("--vy-max", type=float, default=6.0, help="highest |vy| searched [m/s]")
+    p.add_argument("--resolution", type=float, default=0.01, help="bisection resolution [m/s]")
     p.add_argument("--workers", type=_positive_int, help="worker processes (default: all cores)")
     p.add_argument("--csv", type=Path, help="also write the rows as CSV")
     p.add_argument("--json", action="store_true", help="print one JSON object")

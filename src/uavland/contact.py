@@ -1,7 +1,8 @@
 """Footpad-terrain contact: Hertz normal force (paper eq. 2) and Stribeck friction (eq. 3).
 
 The laws are pure functions. Each has a scalar kernel (compiled with numba, called by the
-simulation's step kernel) and a vectorised wrapper for arrays; both run the same code.
+footpad integrator of the step, :mod:`uavland.contact_step`) and a vectorised wrapper for
+arrays; both run the same code, so the engine and the Python API cannot disagree.
 
 Normal force, with penetration depth delta [m] (>= 0 in contact) and its rate delta_dot [m/s]
 (> 0 while penetrating):
@@ -9,17 +10,30 @@ Normal force, with penetration depth delta [m] (>= 0 in contact) and its rate de
 * Kelvin-Voigt, the paper's law: F_n = K delta^1.5 + D delta_dot;
 * Hunt-Crossley: F_n = K delta^1.5 (1 + c delta_dot), which has no force jump at touchdown.
 
-Both are clamped at zero (the ground never pulls). Friction: the Stribeck coefficient
+Both are clamped at zero (the ground never pulls).
 
-    mu(v) = mu_s sgn(v) - k1 v + k2 v^3,
-    k1 = 3 (mu_s - mu_m) / (2 v_m),   k2 = (mu_s - mu_m) / (2 v_m^3)
+Friction is elasto-plastic (a spring-slider): the pad's tangential compliance is a spring of
+stiffness k_t (and damping c_t) between the footpad and an anchor point on the ground, in
+series with a slider. While the pad's force stays within the friction limit mu F_n the
+footpad *sticks*: the anchor is fixed, and a footpad under a steady load does not move at all
+(the regularised Coulomb laws creep). When the pad's force would exceed the limit, the slider
+*slides*: the anchor moves so that the spring holds exactly the limit, and the friction force
+is the Stribeck law of the slider's speed v,
 
-falls from the static mu_s at v = 0 to its minimum mu_m at v = v_m (mu(v_m) = mu_m and
-mu'(v_m) = 0 by the choice of k1 and k2). Above v_m the cubic would grow without bound
-(mu = 3.1 at 10 m/s for mu_s = 0.8, mu_m = 0.6, v_m = 0.1), which is unphysical at the sliding
-speeds of a fast landing, so uavland holds mu = mu_m beyond v_m. sgn is regularised linearly
-over ``|v| < v_eps``, where friction is a stiff viscous law; the simulation integrates it
-implicitly (see :mod:`uavland.simulation`). ``|F_t| <= mu_s F_n`` always.
+    mu(v) = mu_s - k1 v + k2 v^3,   k1 = 3 (mu_s - mu_m) / (2 v_m),   k2 = (mu_s - mu_m) / (2 v_m^3)
+
+(the paper's eq. 3 for v > 0: it falls from the static mu_s at v = 0 to its minimum mu_m at
+v = v_m, with mu(v_m) = mu_m and mu'(v_m) = 0). Above v_m the cubic would grow without bound
+(mu = 3.1 already at 0.32 m/s for mu_s = 0.8, mu_m = 0.6, v_m = 0.1, and 1e5 at 10 m/s), which
+is unphysical at the sliding speeds of a fast landing, so uavland holds mu = mu_m beyond v_m.
+Sliding ends, and sticking resumes, as soon as the pad's force falls back within the limit
+(the slider cannot push). The stored energy of the spring is conserved, and what the slider
+does is dissipated, so the energy budget closes. The model is the spring-dashpot-slider of
+Cundall and Strack (Geotechnique 29(1), 1979) that discrete-element codes use, with the
+slider's limit a Stribeck function of its speed: an elasto-plastic friction model in the
+sense of Dupont, Hayward, Armstrong and Altpeter (IEEE Trans. Automatic Control 47(5), 2002),
+with no pre-sliding creep below the limit. As k_t grows it tends to rigid Coulomb-Stribeck
+friction. ``|F_t| <= mu_s F_n`` always.
 """
 
 from __future__ import annotations
@@ -94,29 +108,30 @@ class ContactParams:
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class FrictionParams:
-    """Stribeck friction (paper eq. 3).
+    """Elasto-plastic Stribeck friction (paper eq. 3, see the module docstring).
 
     Attributes:
-        mu_s: Static coefficient mu_s [-].
+        mu_s: Static coefficient mu_s [-] (the breakaway limit, and mu at zero slip speed).
         mu_m: Kinetic coefficient mu_m at the speed of minimum friction [-], <= mu_s.
         v_m: Speed of minimum friction v_m [m/s].
-        v_eps: Regularisation speed of sgn(v) [m/s], < v_m; below it friction is viscous.
+        stiffness: Tangential stiffness k_t of the pad, between footpad and anchor [N/m].
+        damping: Tangential damping c_t of the pad while it sticks [N s/m].
     """
 
     mu_s: float = 0.8
     mu_m: float = 0.6
     v_m: float = 0.1
-    v_eps: float = 1.0e-3
+    stiffness: float = 1.0e6
+    damping: float = 1.0e3
 
     def __post_init__(self) -> None:
         _check("mu_s", self.mu_s, positive=True)
         _check("mu_m", self.mu_m, positive=True)
         _check("v_m", self.v_m, positive=True, allow_zero=False)
-        _check("v_eps", self.v_eps, positive=True, allow_zero=False)
+        _check("stiffness", self.stiffness, positive=True, allow_zero=False)
+        _check("damping", self.damping, positive=True)
         if self.mu_m > self.mu_s:
             raise ParameterError("mu_m", f"must be <= mu_s = {self.mu_s}, got {self.mu_m!r}")
-        if self.v_eps >= self.v_m:
-            raise ParameterError("v_eps", f"must be < v_m = {self.v_m} [m/s], got {self.v_eps!r}")
 
     @property
     def k1(self) -> float:
@@ -131,30 +146,47 @@ class FrictionParams:
 
 # --------------------------------------------------------------------------- scalar kernels
 @nb.njit(cache=True, fastmath=False)
+def normal_force_slopes_scalar(
+    depth: float, depth_rate: float, stiffness: float, damping: float, hc: float, law: int
+) -> tuple[float, float, float]:
+    """Normal force [N] of one contact and its slopes dF/d delta [N/m], dF/d delta_dot [N s/m].
+
+    Zero force and slopes out of contact and where the clamp at zero acts.
+    """
+    if depth <= 0.0:
+        return 0.0, 0.0, 0.0
+    root = math.sqrt(depth)
+    elastic = stiffness * depth * root
+    if law == HUNT_CROSSLEY:
+        force = elastic * (1.0 + hc * depth_rate)
+        slope_depth = 1.5 * stiffness * root * (1.0 + hc * depth_rate)
+        slope_rate = hc * elastic
+    else:
+        force = elastic + damping * depth_rate
+        slope_depth = 1.5 * stiffness * root
+        slope_rate = damping
+    if force <= 0.0:
+        return 0.0, 0.0, 0.0
+    return force, slope_depth, slope_rate
+
+
+@nb.njit(cache=True, fastmath=False)
 def normal_force_scalar(
     depth: float, depth_rate: float, stiffness: float, damping: float, hc: float, law: int
 ) -> float:
     """Normal force [N] of one contact (0 out of contact, never negative)."""
-    if depth <= 0.0:
-        return 0.0
-    elastic = stiffness * depth * math.sqrt(depth)
-    if law == HUNT_CROSSLEY:
-        force = elastic * (1.0 + hc * depth_rate)
-    else:
-        force = elastic + damping * depth_rate
-    return force if force > 0.0 else 0.0
+    return normal_force_slopes_scalar(depth, depth_rate, stiffness, damping, hc, law)[0]
 
 
 @nb.njit(cache=True, fastmath=False)
-def stribeck_scalar(speed: float, mu_s: float, mu_m: float, v_m: float, v_eps: float) -> float:
-    """Friction coefficient ``mu(|v|) >= 0`` at a slip speed [m/s]."""
+def stribeck_scalar(speed: float, mu_s: float, mu_m: float, v_m: float) -> float:
+    """Sliding friction coefficient ``mu(|v|)`` at a slip speed [m/s]: mu_s at 0, mu_m >= v_m."""
     v = abs(speed)
     if v >= v_m:
         return mu_m
     k1 = 1.5 * (mu_s - mu_m) / v_m
     k2 = 0.5 * (mu_s - mu_m) / (v_m * v_m * v_m)
-    sgn = v / v_eps if v < v_eps else 1.0
-    mu = mu_s * sgn - k1 * v + k2 * v * v * v
+    mu = mu_s - k1 * v + k2 * v * v * v
     return mu if mu > 0.0 else 0.0
 
 
@@ -179,12 +211,12 @@ def normal_force(
 
 
 def stribeck_coefficient(speed: ArrayLike, params: FrictionParams) -> NDArray[np.float64]:
-    """Friction coefficient ``mu(|v|)`` for slip speeds [m/s] (regularised, held beyond v_m)."""
+    """Sliding friction coefficient ``mu(|v|)`` for slip speeds [m/s] (held at mu_m beyond v_m)."""
     v = np.asarray(speed, float)
     out = np.empty(v.shape)
     flat_v, flat_o = v.ravel(), out.reshape(-1)
     for i in range(flat_v.size):
-        flat_o[i] = stribeck_scalar(flat_v[i], params.mu_s, params.mu_m, params.v_m, params.v_eps)
+        flat_o[i] = stribeck_scalar(flat_v[i], params.mu_s, params.mu_m, params.v_m)
     return out
 
 
@@ -194,7 +226,11 @@ def friction_force(
     params: FrictionParams,
     surface_normal: ArrayLike = (0.0, 0.0, 1.0),
 ) -> NDArray[np.float64]:
-    """Friction force [N], opposite the tangential slip velocity, shape (..., 3).
+    """Sliding friction force [N], opposite the tangential slip velocity, shape (..., 3).
+
+    The force of a footpad that slides at the given velocity: ``-mu(|v|) F_n`` along the slip
+    direction (zero where the slip is zero: a sticking footpad's friction is whatever its
+    pad's spring holds, see the module docstring and :mod:`uavland.contact_step`).
 
     Args:
         slip_velocity: Velocity of the contact point relative to the ground, (..., 3) [m/s];

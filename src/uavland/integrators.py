@@ -3,11 +3,13 @@
 The production semi-implicit Euler lives in the step kernel (:mod:`uavland.kernel`).
 
 :func:`rk4_reference` integrates the *continuous* dynamics of a simulation's vehicle
-(its force laws evaluated explicitly, no armature, no implicit damping) with the classical
-fourth-order Runge-Kutta scheme on the configuration's Lie group: each stage moves the
-configuration with ``pin.integrate`` from the step's start, and the step combines the four
-stage velocities. It is slow (four ABA calls and four Python-level force evaluations per step)
-and, being explicit, needs steps far below the contact's time scale: use it for smooth cases
+(its force laws evaluated explicitly at each stage by :func:`uavland.kernel.law_forces`: no
+armature, no implicit damping, and the friction of a *sliding* footpad, which needs no
+memory) with the classical fourth-order Runge-Kutta scheme on the configuration's Lie group:
+each stage moves the configuration with ``pin.integrate`` from the step's start, and the step
+combines the four stage velocities. It is slow (four ABA calls and four Python-level force
+evaluations per step) and, being explicit, needs steps far below the contact's time scale: use
+it for smooth cases
 (free flight with the absorbers oscillating, Hunt-Crossley bounces, slow slides), at a step
 small enough that the semi-implicit scheme's first-order error dominates the comparison.
 
@@ -60,19 +62,10 @@ def rk4_reference(
     data = model.createData()
     ints, reals = sim._ints.copy(), sim._reals.copy()
     work = np.zeros_like(sim._work)
-    reals[ints[K.R_PARAMS] + K.P_DT] = 0.0  # dt = 0: the implicit terms become the laws
-    # No effective masses: the friction and normal damping are then the explicit laws.
-    hi = ints
-    nc = int(hi[K.H_NC])
-    reals[hi[K.R_GINV] : hi[K.R_GINV] + 9 * nc * nc] = 0.0
-    reals[hi[K.R_WTT] : hi[K.R_WTT] + 4 * nc * nc] = 0.0
-    reals[hi[K.R_GNN] : hi[K.R_GNN] + nc] = 0.0
-    zero = np.zeros(model.nv)
 
     def accel(q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
         tau = np.zeros(model.nv)
-        qq, vv = q.copy(), v.copy()
-        status = K.step_kernel(qq, vv, zero, tau, ints, reals, work, 0.0, False)
+        status = K.law_forces(q.copy(), v.copy(), tau, ints, reals, work)
         if status != K.STATUS_OK:
             from uavland.errors import SimulationDiverged
 

@@ -1,17 +1,35 @@
-"""The compiled step kernel: kinematics, contact, absorber and servo forces, and integration.
+"""The compiled step kernel: kinematics, forces and the update of the state.
 
-One call of :func:`step_kernel` per time step does everything but the articulated-body
-algorithm, which Pinocchio does (``pin.aba``): it advances the state with the previous
-acceleration (semi-implicit Euler on the Lie group: v += dt a, then q = q (+) dt v, the free
-flyer through SE(3)'s exponential as ``pin.integrate`` does), computes the world placement and
-velocity of every joint and point of interest, the footpad contact forces, the absorber forces
-and the servo torques, and maps all of them to generalized forces with a backward pass over the
-kinematic tree (the transpose of the point Jacobians, never formed).
+One step of :class:`~uavland.simulation.Simulation` from the state (q, v) at t_k:
+
+1. :func:`stage_forces`: the world placement and velocity of every joint and point of interest
+   (:func:`kinematics`), the absorber forces and the servo torques at the state, mapped to
+   generalized forces by a backward pass over the tree (the transpose of the point Jacobians,
+   never formed): tau_nc.
+2. The articulated-body algorithm (:mod:`uavland.aba`) gives the contact-free acceleration
+   a_nc = ABA(q, v, tau_nc) and the bodies' spatial accelerations, from which
+   :func:`foot_accelerations` takes each footpad's contact-free acceleration.
+3. :func:`stage_contacts`: the footpads' contact dynamics over the step, resolved on
+   sub-steps (:mod:`uavland.contact_step`), give each footpad's impulse; their mean forces
+   are mapped to generalized forces tau_c.
+4. The acceleration is a = a_nc + M^-1 tau_c (the second solve reuses the articulated
+   inertias of step 2).
+5. :func:`position_correction`: the semi-implicit update below moves each footpad as if the
+   step's velocity change had come at its start, the contact integration as the impulse
+   really came; a correction dq = M^-1 J^T c (a third solve) puts the footpads where their
+   contact integration put them.
+6. :func:`stage_advance` moves the state by semi-implicit Euler on the Lie group:
+   v += dt a, then q = q (+) (dt v + dq) (the free flyer through SE(3)'s exponential, as
+   ``pin.integrate`` does), books the step's energies and advances the friction state.
 
 Everything it needs is packed into three flat arrays (integers, reals, scratch/outputs) whose
-layout :class:`KernelLayout` records, so that the call crosses the Python/numba boundary once,
+offsets sit in the header slots below, so that a call crosses the Python/numba boundary
 cheaply. The kernel is tested against the Pinocchio computations it replaces (placements,
-velocities, Jacobians, ``pin.integrate``).
+velocities, Jacobians, ``pin.integrate``, ``pin.aba``).
+
+The compiled functions use numba's ``error_model="numpy"``: a division by zero gives inf or
+NaN instead of raising, and the guards turn a non-finite state into
+:class:`~uavland.errors.SimulationDiverged` on both forward-dynamics paths alike.
 """
 
 from __future__ import annotations
@@ -22,8 +40,19 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from uavland.absorber import absorber_energy_scalar, absorber_force_scalar
-from uavland.contact import stribeck_scalar
+from uavland.absorber import absorber_energy_scalar, absorber_force_parts_scalar
+from uavland.actuators import servo_torque_scalar
+from uavland.contact import normal_force_scalar, stribeck_scalar
+from uavland.contact_step import (
+    MODE_NONE,
+    N_CONTACT_PARAMS,
+    PEAK_WIDTH,
+    STATE_WIDTH,
+    TOUCH_WIDTH,
+    crossing_time,
+    footpads_step,
+    substep_count,
+)
 
 # Joint types understood by the kernel.
 J_UNIVERSE, J_FREEFLYER, J_REVOLUTE, J_PRISMATIC = 0, 1, 2, 3
@@ -31,7 +60,8 @@ J_UNIVERSE, J_FREEFLYER, J_REVOLUTE, J_PRISMATIC = 0, 1, 2, 3
 T_FLAT, T_STEP, T_SLOPE, T_HEIGHTFIELD = 0, 1, 2, 3
 PRIM_WIDTH = 8
 
-# Header slots of the integer array.
+# Header slots of the integer array: sizes (H_*), and offsets of integer (I_*), real (R_*)
+# and work (W_*) blocks.
 (
     H_NJ,
     H_NPT,
@@ -41,7 +71,6 @@ PRIM_WIDTH = 8
     H_NPRIM,
     H_HFNX,
     H_HFNY,
-    H_LAW,
     H_NQ,
     H_NV,
     I_PARENT,
@@ -54,6 +83,7 @@ PRIM_WIDTH = 8
     I_ALO,
     I_SQ,
     I_SV,
+    I_JFLAGS,
     R_AXIS,
     R_ROT,
     R_TRANS,
@@ -65,12 +95,17 @@ PRIM_WIDTH = 8
     R_SKP,
     R_SKD,
     R_STMAX,
+    R_SFF,
     R_PRIM,
     R_HFX,
     R_HFY,
     R_HFZ,
     R_PARAMS,
+    R_CPARAMS,
     R_GINV,
+    R_INERTIA,
+    R_ARMATURE,
+    R_GRAVITY,
     W_ROT,
     W_POS,
     W_OMEGA,
@@ -85,16 +120,6 @@ PRIM_WIDTH = 8
     W_AOUT,
     W_ENERGY,
     W_STAU,
-    W_VPREV,
-    W_SCRATCH,
-    I_JFLAGS,
-    H_ADVANCE,
-    R_TBASIS,
-    R_GNN,
-    R_WTT,
-    R_INERTIA,
-    R_ARMATURE,
-    R_GRAVITY,
     W_IA,
     W_PA,
     W_SV,
@@ -105,17 +130,38 @@ PRIM_WIDTH = 8
     W_DINV,
     W_UU,
     W_DROOT,
-    R_SFF,
+    W_PA2,
+    W_A2,
+    W_UU2,
+    W_ACC2,
+    W_FACC,
+    W_CSTATE,
+    W_CNEXT,
+    W_PEAK,
+    W_TOUCH,
+    W_IMPULSE,
+    W_LAW0,
+    W_CSCRATCH,
+    W_CLOCK,
+    W_DQC,
+    W_CF1,
+    W_CF2,
+    W_TMP,
     HEADER_SIZE,
-) = range(74)
+) = range(85)
 
-# Parameter slots (offset from R_PARAMS).
-P_CK, P_CD, P_CHC, P_MUS, P_MUM, P_VM, P_VEPS, P_AK, P_AD, P_AF0, P_AKS, P_ADS, P_VMAX, P_DT = (
-    range(14)
-)
-N_PARAMS = 14
+# Parameter slots (offset from R_PARAMS). The contact and friction parameters are a block of
+# their own (R_CPARAMS, in uavland.contact_step's order).
+P_AK, P_AD, P_AF0, P_AKS, P_ADS, P_VMAX, P_DT, P_THETA = range(8)
+N_PARAMS = 8
 
-# Per-contact outputs (offset within a contact's row of W_COUT).
+# Per-contact outputs (offset within a contact's row of W_COUT), at the state of the last
+# computation: C_DEPTH, C_RATE, C_FN (the normal law K delta^1.5 + D delta_dot at the state,
+# clamped: the observable the paper plots), C_FNAPP and C_FTX..C_FTZ (the mean force the
+# step from this state applies: its impulse over dt, normal and tangential parts), C_SLIP
+# (tangential speed), C_ACTIVE (in contact at the state), C_NX..C_NZ (terrain normal), C_GT
+# (mean tangential inverse effective mass [1/kg]), C_MODE (friction: -1 none, 0 stick, 1 slide,
+# at the step's end).
 (
     C_DEPTH,
     C_RATE,
@@ -130,23 +176,52 @@ N_PARAMS = 14
     C_NZ,
     C_GT,
     C_FNAPP,
-) = range(13)
-C_WIDTH = 13
-# C_FN is the normal law at the state (K delta^1.5 + D delta_dot, clamped), the observable the
-# paper plots; C_FNAPP is the force the step applies (its damping term integrated implicitly).
+    C_MODE,
+) = range(14)
+C_WIDTH = 14
 # Per-absorber outputs.
 A_STROKE, A_RATE, A_FORCE = range(3)
 A_WIDTH = 3
-# Energy slots: cumulative dissipation, contact elastic, absorber elastic, cumulative servo
-# work, cumulative external generalized work of the contact+absorber non-dissipative... (see
-# simulation), and a status code.
-E_DISS, E_CONTACT, E_ABSORBER, E_SERVO_WORK, E_STATUS, E_BADINDEX, E_MAXDEPTH = range(7)
-E_WIDTH = 7
+# Energy slots: cumulative dissipation, contact elastic energy (normal and tangential), absorber
+# elastic energy, cumulative servo work, a status code, the offending coordinate of a failure,
+# the largest footpad depth (negative: clearance), the sub-steps of the last step, and the
+# energy the contacts dissipate over the step from the state (booked when the step is taken).
+(
+    E_DISS,
+    E_CONTACT,
+    E_ABSORBER,
+    E_SERVO_WORK,
+    E_STATUS,
+    E_BADINDEX,
+    E_MAXDEPTH,
+    E_NSUB,
+    E_CDISS_STEP,
+) = range(9)
+E_WIDTH = 9
+# The clock slots: the step count since the run began, and the time offset of the run.
+K_STEPS = 0
+K_WIDTH = 1
 
 STATUS_OK, STATUS_NONFINITE, STATUS_RUNAWAY = 0, 1, 2
-HUNT_CROSSLEY_LAW = 1  # uavland.contact.HUNT_CROSSLEY
-#: Gain of the low-pass filter on the friction-free slip change per step (see _contacts).
-PREDICTOR_GAIN = 0.5
+#: The fixed part of the small scratch W_TMP (then 6 nj for point_increments).
+TMP_FIXED = 51
+
+
+def tmp_size(nj: int) -> int:
+    """Size of the W_TMP block for nj joints."""
+    return TMP_FIXED + 6 * nj
+
+
+#: A position correction that moves no footpad by more than this is not applied [m]: a
+#: thousandth of a nanometre (a footpad at rest has e ~ 1e-20 m).
+CORRECTION_FLOOR_M = 1e-12
+#: Scratch of the footpad integrator per footpad (displacement, velocity, two force sets).
+FOOTPAD_SCRATCH = 15
+
+
+def contact_scratch_size(nc: int) -> int:
+    """Size of the W_CSCRATCH block for nc footpads."""
+    return FOOTPAD_SCRATCH * nc + 9 + 13 * nc + 3 * nc
 
 
 @nb.njit(cache=True, inline="always")
@@ -324,8 +399,8 @@ def kinematics(
         pos[k] = 0.0
         om[k] = 0.0
         vel[k] = 0.0
-    tmp = np.empty(9)
-    rr = np.empty(9)
+    tmp = work[ints[W_TMP] : ints[W_TMP] + 9]  # small scratch: no allocation per call
+    rr = work[ints[W_TMP] + 9 : ints[W_TMP] + 18]
     for j in range(1, nj):
         t = jtype[j]
         p = parent[j]
@@ -563,34 +638,6 @@ def contact_inverse_mass(
 
 
 @nb.njit(cache=True)
-def _solve_in_place(a: NDArray[np.float64], b: NDArray[np.float64], n: int) -> None:
-    """Solve a[:n, :n] x = b[:n] by Gaussian elimination with partial pivoting; x -> b."""
-    for col in range(n):
-        piv = col
-        big = abs(a[col, col])
-        for r in range(col + 1, n):
-            if abs(a[r, col]) > big:
-                big = abs(a[r, col])
-                piv = r
-        if piv != col:
-            for k in range(n):
-                a[col, k], a[piv, k] = a[piv, k], a[col, k]
-            b[col], b[piv] = b[piv], b[col]
-        d = a[col, col]
-        for r in range(col + 1, n):
-            f = a[r, col] / d
-            if f != 0.0:
-                for k in range(col, n):
-                    a[r, k] -= f * a[col, k]
-                b[r] -= f * b[col]
-    for r in range(n - 1, -1, -1):
-        acc = b[r]
-        for k in range(r + 1, n):
-            acc -= a[r, k] * b[k]
-        b[r] = acc / a[r, r]
-
-
-@nb.njit(cache=True)
 def _generalized_forces(
     ints: NDArray[np.int64],
     reals: NDArray[np.float64],
@@ -676,385 +723,40 @@ def _generalized_forces(
             mj[3 * p + 2] += mj[r3 + 2] + cz
 
 
-@nb.njit(cache=True)
-def _friction_secant(
-    speed: float,
-    fn: float,
-    gt: float,
-    dt: float,
-    mus: float,
-    mum: float,
-    vm: float,
-    veps: float,
-) -> float:
-    """Secant friction coefficient c = mu(v) F_n / v at the end-of-step slip v [N s/m].
-
-    v solves the backward-Euler balance of one footpad, v + dt g_t mu(v) F_n = |v*|, given the
-    friction-free predicted slip |v*| = ``speed``. In the viscous band (v < v_eps) this is
-    v = |v*| / (1 + dt g_t c0) with c0 = F_n (mu_s / v_eps - k1); beyond it a bisection finds
-    v on [v_eps, |v*|]. Without an effective mass (g_t = 0) it is the explicit secant at |v*|.
-    """
-    k1 = 1.5 * (mus - mum) / vm
-    c0 = fn * (mus / veps - k1)
-    if gt <= 0.0:
-        if speed > 1e-12:
-            return stribeck_scalar(speed, mus, mum, vm, veps) * fn / speed
-        return c0
-    if speed / (1.0 + dt * gt * c0) <= veps:
-        return c0
-    lo = veps
-    hi = speed
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        if mid + dt * gt * fn * stribeck_scalar(mid, mus, mum, vm, veps) > speed:
-            hi = mid
-        else:
-            lo = mid
-    v = 0.5 * (lo + hi)
-    return stribeck_scalar(v, mus, mum, vm, veps) * fn / v
+@nb.njit(cache=True, error_model="numpy")
+def _solve_block3(
+    wdel: NDArray[np.float64], row: int, n3: int, e0: float, e1: float, e2: float
+) -> tuple[float, float, float]:
+    """Solve the 3 x 3 block of ``wdel`` at (row) for e, by Cramer's rule (it is SPD)."""
+    a00, a01, a02 = wdel[row], wdel[row + 1], wdel[row + 2]
+    a10, a11, a12 = wdel[row + n3], wdel[row + n3 + 1], wdel[row + n3 + 2]
+    a20, a21, a22 = wdel[row + 2 * n3], wdel[row + 2 * n3 + 1], wdel[row + 2 * n3 + 2]
+    c00 = a11 * a22 - a12 * a21
+    c01 = a12 * a20 - a10 * a22
+    c02 = a10 * a21 - a11 * a20
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    if not det > 0.0:
+        return 0.0, 0.0, 0.0
+    inv = 1.0 / det
+    x0 = (e0 * c00 + e1 * (a02 * a21 - a01 * a22) + e2 * (a01 * a12 - a02 * a11)) * inv
+    x1 = (e0 * c01 + e1 * (a00 * a22 - a02 * a20) + e2 * (a02 * a10 - a00 * a12)) * inv
+    x2 = (e0 * c02 + e1 * (a01 * a20 - a00 * a21) + e2 * (a00 * a11 - a01 * a10)) * inv
+    return x0, x1, x2
 
 
-@nb.njit(cache=True)
-def _tangent_basis(
-    nx: float, ny: float, nz: float, hx: float, hy: float, hz: float
-) -> tuple[float, float, float, float, float, float]:
-    """Orthonormal tangent vectors t1, t2 of the plane normal to n, t1 near the hint h."""
-    d = hx * nx + hy * ny + hz * nz
-    t1x, t1y, t1z = hx - d * nx, hy - d * ny, hz - d * nz
-    norm = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
-    if norm < 1e-6:  # hint along the normal: any other axis
-        if abs(nx) < 0.9:
-            t1x, t1y, t1z = _cross(nx, ny, nz, 1.0, 0.0, 0.0)
-        else:
-            t1x, t1y, t1z = _cross(nx, ny, nz, 0.0, 1.0, 0.0)
-        norm = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
-    t1x, t1y, t1z = t1x / norm, t1y / norm, t1z / norm
-    t2x, t2y, t2z = _cross(nx, ny, nz, t1x, t1y, t1z)
-    return t1x, t1y, t1z, t2x, t2y, t2z
-
-
-@nb.njit(cache=True)
-def tangent_delassus(
-    ints: NDArray[np.int64], reals: NDArray[np.float64], work: NDArray[np.float64]
-) -> None:
-    """Project the Delassus matrix on each footpad's normal and tangent plane.
-
-    Called by the simulation after each refresh of W = J M^-1 J^T (after :func:`kinematics`):
-    stores each footpad's tangent basis (from the terrain normal below it), the inverse
-    effective masses along the normals, and the tangential Delassus matrix W_tt (2 nc, 2 nc)
-    that the friction solve of :func:`_contacts` uses until the next refresh.
-    """
-    nc = ints[H_NC]
-    npt = ints[H_NPT]
-    n3 = 3 * nc
-    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
-    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
-    wdel = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc * nc]
-    tb = reals[ints[R_TBASIS] : ints[R_TBASIS] + 6 * nc]
-    gnn = reals[ints[R_GNN] : ints[R_GNN] + nc]
-    wtt = reals[ints[R_WTT] : ints[R_WTT] + 4 * nc * nc]
-    nrm = np.empty(3 * nc)
-    for c in range(nc):
-        i = cpt[c]
-        _, gx, gy = _terrain(ppos[3 * i], ppos[3 * i + 1], ints, reals)
-        inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
-        nx, ny, nz = -gx * inv, -gy * inv, inv
-        nrm[3 * c], nrm[3 * c + 1], nrm[3 * c + 2] = nx, ny, nz
-        t = _tangent_basis(nx, ny, nz, 1.0, 0.0, 0.0)
-        for k in range(6):
-            tb[6 * c + k] = t[k]
-        acc = 0.0
-        for a in range(3):
-            for b in range(3):
-                acc += nrm[3 * c + a] * wdel[(3 * c + a) * n3 + 3 * c + b] * nrm[3 * c + b]
-        gnn[c] = acc
-    for c in range(nc):
-        for d in range(nc):
-            for a in range(2):
-                for b in range(2):
-                    acc = 0.0
-                    for r in range(3):
-                        tr = tb[6 * c + 3 * a + r]
-                        for s_ in range(3):
-                            acc += tr * wdel[(3 * c + r) * n3 + 3 * d + s_] * tb[6 * d + 3 * b + s_]
-                    wtt[(2 * c + a) * 2 * nc + 2 * d + b] = acc
-
-
-@nb.njit(cache=True)
-def _contacts(
-    ints: NDArray[np.int64],
-    reals: NDArray[np.float64],
-    work: NDArray[np.float64],
-    dt: float,
-    advance: bool,
-) -> float:
-    """Normal and friction forces of all footpads, added to the point forces.
-
-    Returns the contacts' elastic energy [J].
-
-    The normal damping is backward Euler along each footpad's normal with its own inverse
-    effective mass g_n. Friction is backward Euler of the secant damper F = -c v_t (c from
-    :func:`_friction_secant`, the exact backward Euler of one footpad), solved for all footpads
-    in contact together with the tangential Delassus matrix W_tt of the last refresh:
-    (C^-1 + dt W_tt) F = -v*, where v* is the slip the footpads would reach at the end of the
-    step without friction, predicted from the change of their slip over the last step minus
-    the part of it that friction caused (dt W_tt F_prev), low-pass filtered. Each force is then
-    capped at mu_s F_n. The tangent basis of the refresh is re-orthogonalised against the
-    current normal.
-    """
-    nc = ints[H_NC]
-    npt = ints[H_NPT]
-    par = ints[R_PARAMS]
-    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
-    rad = reals[ints[R_RADIUS] : ints[R_RADIUS] + nc]
-    cout = work[ints[W_COUT] : ints[W_COUT] + C_WIDTH * nc]
-    tb = reals[ints[R_TBASIS] : ints[R_TBASIS] + 6 * nc]
-    gnn_all = reals[ints[R_GNN] : ints[R_GNN] + nc]
-    wtt = reals[ints[R_WTT] : ints[R_WTT] + 4 * nc * nc]
-    o_prev = ints[W_VPREV]
-    vprev = work[o_prev : o_prev + 2 * nc]  # previous slip in the stored basis
-    ubar = work[o_prev + 2 * nc : o_prev + 4 * nc]  # filtered friction-free slip change
-    fprev = work[o_prev + 4 * nc : o_prev + 6 * nc]  # previous friction, stored basis
-    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
-    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
-    pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
-    pfd = work[ints[W_PTFD] : ints[W_PTFD] + 3 * npt]
-    ck, cd, chc = reals[par + P_CK], reals[par + P_CD], reals[par + P_CHC]
-    mus, mum, vm, veps = (
-        reals[par + P_MUS],
-        reals[par + P_MUM],
-        reals[par + P_VM],
-        reals[par + P_VEPS],
-    )
-    law = ints[H_LAW]
-    n2 = 2 * nc
-    sc = ints[W_SCRATCH]
-    basis = work[sc : sc + 6 * nc].reshape((nc, 6))
-    o2 = sc + 6 * nc
-    vstar = work[o2 : o2 + n2]
-    o2 += n2
-    coef = work[o2 : o2 + nc]
-    o2 += nc
-    fnorm = work[o2 : o2 + nc]
-    o2 += nc
-    activef = work[o2 : o2 + nc]
-    o2 += nc
-    e_contact = 0.0
-    max_depth = -1e300
-    n_active = 0
-    for c in range(nc):
-        i = cpt[c]
-        o = C_WIDTH * c
-        px, py, pz = ppos[3 * i], ppos[3 * i + 1], ppos[3 * i + 2]
-        vx, vy, vz = pvel[3 * i], pvel[3 * i + 1], pvel[3 * i + 2]
-        h, gx, gy = _terrain(px, py, ints, reals)
-        inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
-        nx, ny, nz = -gx * inv, -gy * inv, inv
-        depth = rad[c] - (pz - h) * nz
-        if depth > max_depth:
-            max_depth = depth
-        cout[o + C_DEPTH] = depth
-        cout[o + C_NX] = nx
-        cout[o + C_NY] = ny
-        cout[o + C_NZ] = nz
-        cout[o + C_FTX] = 0.0
-        cout[o + C_FTY] = 0.0
-        cout[o + C_FTZ] = 0.0
-        # slip in the stored basis, re-orthogonalised against the current normal
-        t = _tangent_basis(nx, ny, nz, tb[6 * c], tb[6 * c + 1], tb[6 * c + 2])
-        for k in range(6):
-            basis[c, k] = t[k]
-        s1 = vx * t[0] + vy * t[1] + vz * t[2]
-        s2 = vx * t[3] + vy * t[4] + vz * t[5]
-        if advance:
-            # friction-free slip change over the last step: its change minus dt W_tt F_prev
-            for a in range(2):
-                acc = 0.0
-                row = (2 * c + a) * n2
-                for k in range(n2):
-                    acc += wtt[row + k] * fprev[k]
-                change = (s1 if a == 0 else s2) - vprev[2 * c + a]
-                ubar[2 * c + a] += PREDICTOR_GAIN * (change - dt * acc - ubar[2 * c + a])
-        vprev[2 * c] = s1
-        vprev[2 * c + 1] = s2
-        if depth <= 0.0:
-            cout[o + C_RATE] = 0.0
-            cout[o + C_FN] = 0.0
-            cout[o + C_FNAPP] = 0.0
-            cout[o + C_SLIP] = 0.0
-            cout[o + C_ACTIVE] = 0.0
-            cout[o + C_GT] = 0.0
-            continue
-        vn = vx * nx + vy * ny + vz * nz
-        rate = -vn
-        gnn = gnn_all[c]
-        gt = 0.5 * (wtt[(2 * c) * n2 + 2 * c] + wtt[(2 * c + 1) * n2 + 2 * c + 1])
-        cout[o + C_GT] = gt
-        elastic = ck * depth * math.sqrt(depth)
-        # Normal damping, backward Euler along the normal with the footpad's effective mass:
-        # c_n rate / (1 + dt c_n g_n), c_n = D (Kelvin-Voigt) or K delta^1.5 c (Hunt-Crossley).
-        cn = chc * elastic if law == HUNT_CROSSLEY_LAW else cd
-        fn = elastic + cn * rate / (1.0 + dt * cn * gnn)
-        if fn < 0.0:
-            fn = 0.0
-        law_fn = elastic + cn * rate
-        cout[o + C_FNAPP] = fn
-        e_contact += 0.4 * ck * depth * depth * math.sqrt(depth)
-        # Dissipative part: the damping term, or minus the elastic term where the clamp at
-        # zero cuts it (fast separation), so the energy budget stays exact.
-        fdamp = fn - elastic
-        cout[o + C_RATE] = rate
-        cout[o + C_FN] = law_fn if law_fn > 0.0 else 0.0
-        cout[o + C_ACTIVE] = 1.0
-        cout[o + C_SLIP] = math.sqrt(s1 * s1 + s2 * s2)
-        pf[3 * i] += fn * nx
-        pf[3 * i + 1] += fn * ny
-        pf[3 * i + 2] += fn * nz
-        pfd[3 * i] += fdamp * nx
-        pfd[3 * i + 1] += fdamp * ny
-        pfd[3 * i + 2] += fdamp * nz
-        if fn <= 0.0:
-            continue
-        p1 = s1 + ubar[2 * c]
-        p2 = s2 + ubar[2 * c + 1]
-        vstar[2 * n_active] = p1
-        vstar[2 * n_active + 1] = p2
-        coef[n_active] = _friction_secant(
-            math.sqrt(p1 * p1 + p2 * p2), fn, gt, dt, mus, mum, vm, veps
-        )
-        fnorm[n_active] = fn
-        activef[n_active] = c
-        n_active += 1
-    for k in range(n2):
-        fprev[k] = 0.0
-    energy = work[ints[W_ENERGY] : ints[W_ENERGY] + E_WIDTH]
-    energy[E_MAXDEPTH] = max_depth
-    if n_active == 0:
-        return e_contact
-    # (C^-1 + dt W_tt) F = -v*, over the footpads in contact (symmetric positive definite)
-    m = 2 * n_active
-    amat = work[o2 : o2 + m * m].reshape((m, m))
-    o2 += 4 * nc * nc
-    rhs = work[o2 : o2 + m]
-    for ia in range(n_active):
-        c = int(activef[ia])
-        for ja in range(n_active):
-            d = int(activef[ja])
-            for a in range(2):
-                row = (2 * c + a) * n2 + 2 * d
-                amat[2 * ia + a, 2 * ja] = dt * wtt[row]
-                amat[2 * ia + a, 2 * ja + 1] = dt * wtt[row + 1]
-        inv_c = 1.0 / coef[ia]
-        amat[2 * ia, 2 * ia] += inv_c
-        amat[2 * ia + 1, 2 * ia + 1] += inv_c
-        rhs[2 * ia] = -vstar[2 * ia]
-        rhs[2 * ia + 1] = -vstar[2 * ia + 1]
-    _solve_in_place(amat, rhs, m)
-    for ia in range(n_active):
-        c = int(activef[ia])
-        f1 = rhs[2 * ia]
-        f2 = rhs[2 * ia + 1]
-        mag = math.sqrt(f1 * f1 + f2 * f2)
-        cap = mus * fnorm[ia]
-        if mag > cap:
-            f1 *= cap / mag
-            f2 *= cap / mag
-        fprev[2 * c] = f1
-        fprev[2 * c + 1] = f2
-        fx = f1 * basis[c, 0] + f2 * basis[c, 3]
-        fy = f1 * basis[c, 1] + f2 * basis[c, 4]
-        fz = f1 * basis[c, 2] + f2 * basis[c, 5]
-        o = C_WIDTH * c
-        cout[o + C_FTX] = fx
-        cout[o + C_FTY] = fy
-        cout[o + C_FTZ] = fz
-        i = cpt[c]
-        pf[3 * i] += fx
-        pf[3 * i + 1] += fy
-        pf[3 * i + 2] += fz
-        pfd[3 * i] += fx
-        pfd[3 * i + 1] += fy
-        pfd[3 * i + 2] += fz
-    return e_contact
-
-
-@nb.njit(cache=True)
-def step_packed(
-    state: NDArray[np.float64],
-    a: NDArray[np.float64],
-    ints: NDArray[np.int64],
-    reals: NDArray[np.float64],
-    work: NDArray[np.float64],
-) -> int:
-    """:func:`step_kernel` with q, v, tau packed in one array and dt, advance in the tables.
-
-    ``state`` is q (nq), v (nv) and tau (nv) back to back; dt is the parameter slot P_DT and
-    the advance flag is ``ints[H_ADVANCE]``. Five arguments cross into numba instead of nine,
-    which is most of the call's cost.
-    """
-    nq = ints[H_NQ]
-    nv = ints[H_NV]
-    return step_kernel(
-        state[:nq],
-        state[nq : nq + nv],
-        a,
-        state[nq + nv : nq + 2 * nv],
-        ints,
-        reals,
-        work,
-        reals[ints[R_PARAMS] + P_DT],
-        ints[H_ADVANCE] != 0,
-    )
-
-
-@nb.njit(cache=True)
-def step_kernel(
+@nb.njit(cache=True, error_model="numpy")
+def _guards(
     q: NDArray[np.float64],
     v: NDArray[np.float64],
-    a: NDArray[np.float64],
-    tau: NDArray[np.float64],
     ints: NDArray[np.int64],
     reals: NDArray[np.float64],
     work: NDArray[np.float64],
-    dt: float,
-    advance: bool,
 ) -> int:
-    """Advance by dt with acceleration ``a`` (if ``advance``), then compute ``tau``.
-
-    Returns a status code: 0 ok, 1 non-finite state, 2 runaway velocity.
-    """
+    """STATUS_OK, or the failure (non-finite or runaway state) with its coordinate recorded."""
     nq = ints[H_NQ]
     nv = ints[H_NV]
-    nj = ints[H_NJ]
-    npt = ints[H_NPT]
-    na = ints[H_NA]
-    ns = ints[H_NS]
-    par = ints[R_PARAMS]
     energy = work[ints[W_ENERGY] : ints[W_ENERGY] + E_WIDTH]
-    stau = work[ints[W_STAU] : ints[W_STAU] + ns]
-    sq = ints[ints[I_SQ] : ints[I_SQ] + ns]
-    sv = ints[ints[I_SV] : ints[I_SV] + ns]
-    skd = reals[ints[R_SKD] : ints[R_SKD] + ns]
-    pfd = work[ints[W_PTFD] : ints[W_PTFD] + 3 * npt]
-    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
-    jtype = ints[ints[I_JTYPE] : ints[I_JTYPE] + nj]
-    idxq = ints[ints[I_IDXQ] : ints[I_IDXQ] + nj]
-    idxv = ints[ints[I_IDXV] : ints[I_IDXV] + nj]
-    if advance:
-        for i in range(nv):
-            v[i] += dt * a[i]
-        # servo work with the implicit damping part (-Kd dt a) included: tau_n . v_{n+1} dt
-        w = 0.0
-        for k in range(ns):
-            w += (stau[k] - skd[k] * dt * a[sv[k]]) * v[sv[k]]
-        energy[E_SERVO_WORK] += dt * w
-        for j in range(1, nj):
-            if jtype[j] == J_FREEFLYER:
-                integrate_freeflyer(q[idxq[j] : idxq[j] + 7], v[idxv[j] : idxv[j] + 6], dt)
-            else:
-                q[idxq[j]] += dt * v[idxv[j]]
-    # guards
-    vmax = reals[par + P_VMAX]
+    vmax = reals[ints[R_PARAMS] + P_VMAX]
     for i in range(nq):
         if not math.isfinite(q[i]):
             energy[E_BADINDEX] = i
@@ -1066,19 +768,55 @@ def step_kernel(
         if abs(v[i]) > vmax:
             energy[E_BADINDEX] = nq + i
             return STATUS_RUNAWAY
+    # a quaternion that lost its norm (an all-zero one, say) is no orientation
+    for j in range(1, ints[H_NJ]):
+        if ints[ints[I_JTYPE] + j] == J_FREEFLYER:
+            iq = ints[ints[I_IDXQ] + j]
+            norm2 = q[iq + 3] ** 2 + q[iq + 4] ** 2 + q[iq + 5] ** 2 + q[iq + 6] ** 2
+            if not (abs(norm2 - 1.0) < 1e-6):
+                energy[E_BADINDEX] = iq + 3
+                return STATUS_NONFINITE
+    return STATUS_OK
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stage_forces(
+    q: NDArray[np.float64],
+    v: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    advanced: bool,
+) -> int:
+    """Guards, kinematics, and the absorber and servo generalized forces at the state (tau).
+
+    ``advanced``: the state has just been advanced by a step, whose absorber dissipation is
+    booked now (the damping forces of the step's start times the velocities at its end).
+    Returns a status code: 0 ok, 1 non-finite state, 2 runaway velocity.
+    """
+    status = _guards(q, v, ints, reals, work)
+    if status != STATUS_OK:
+        return status
+    npt = ints[H_NPT]
+    na = ints[H_NA]
+    ns = ints[H_NS]
+    par = ints[R_PARAMS]
+    dt = reals[par + P_DT]
+    energy = work[ints[W_ENERGY] : ints[W_ENERGY] + E_WIDTH]
     kinematics(q, v, ints, reals, work)
-    if advance:
+    pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
+    pfd = work[ints[W_PTFD] : ints[W_PTFD] + 3 * npt]
+    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
+    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
+    if advanced:
         d = 0.0
         for i in range(3 * npt):
             d -= pfd[i] * pvel[i]
         energy[E_DISS] += dt * d
-    pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
-    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
-    pf[:] = 0.0
-    pfd[:] = 0.0
-    # ---- contacts
-    e_contact = _contacts(ints, reals, work, dt, advance)
-    energy[E_CONTACT] = e_contact
+    for i in range(3 * npt):
+        pf[i] = 0.0
+        pfd[i] = 0.0
     # ---- absorbers
     aup = ints[ints[I_AUP] : ints[I_AUP] + na]
     alo = ints[ints[I_ALO] : ints[I_ALO] + na]
@@ -1107,12 +845,7 @@ def step_kernel(
             + uz * (pvel[3 * lo + 2] - pvel[3 * u + 2])
         )
         stroke = arest[k] - length
-        force = absorber_force_scalar(stroke, rate, amax[k], ak, ad, af0, aks, ads)
-        fd = ad * rate
-        if aks * stroke < af0 + ak * stroke:
-            fd += ads * rate
-        if stroke > amax[k]:
-            fd += ads * rate
+        force, fd = absorber_force_parts_scalar(stroke, rate, amax[k], ak, ad, af0, aks, ads)
         e_abs += absorber_energy_scalar(stroke, amax[k], ak, af0, aks)
         aout[A_WIDTH * k + A_STROKE] = stroke
         aout[A_WIDTH * k + A_RATE] = rate
@@ -1130,22 +863,500 @@ def step_kernel(
         pfd[3 * u + 1] -= fd * uy
         pfd[3 * u + 2] -= fd * uz
     energy[E_ABSORBER] = e_abs
-    # ---- generalized forces
-    for i in range(nv):
+    for i in range(tau.size):
         tau[i] = 0.0
     _generalized_forces(ints, reals, work, tau)
-    # ---- servos (explicit PD part plus a feedforward torque, clamped; the damping's implicit
-    # part is in the armature)
+    # ---- servos (the damping's implicit part is in the armature)
+    sq = ints[ints[I_SQ] : ints[I_SQ] + ns]
+    sv = ints[ints[I_SV] : ints[I_SV] + ns]
     starget = reals[ints[R_STARGET] : ints[R_STARGET] + ns]
     skp = reals[ints[R_SKP] : ints[R_SKP] + ns]
+    skd = reals[ints[R_SKD] : ints[R_SKD] + ns]
     stmax = reals[ints[R_STMAX] : ints[R_STMAX] + ns]
     sff = reals[ints[R_SFF] : ints[R_SFF] + ns]
+    stau = work[ints[W_STAU] : ints[W_STAU] + ns]
     for k in range(ns):
-        t = skp[k] * (starget[k] - q[sq[k]]) - skd[k] * v[sv[k]] + sff[k]
-        if t > stmax[k]:
-            t = stmax[k]
-        elif t < -stmax[k]:
-            t = -stmax[k]
+        t = servo_torque_scalar(skp[k], skd[k], starget[k], q[sq[k]], v[sv[k]], sff[k], stmax[k])
         stau[k] = t
         tau[sv[k]] += t
+    return STATUS_OK
+
+
+@nb.njit(cache=True, error_model="numpy")
+def foot_accelerations(
+    ints: NDArray[np.int64], reals: NDArray[np.float64], work: NDArray[np.float64]
+) -> None:
+    """Each footpad centre's classical acceleration from the bodies' spatial accelerations.
+
+    ``W_SA`` holds the spatial accelerations at the world origin with the gravity offset of
+    the articulated-body algorithm (A = true acceleration - gravity); the footpad's is
+    a = A_lin + g + alpha x p + omega x v_p (world), into ``W_FACC``.
+    """
+    nc = ints[H_NC]
+    npt = ints[H_NPT]
+    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
+    ptj = ints[ints[I_PTJOINT] : ints[I_PTJOINT] + npt]
+    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
+    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
+    om = work[ints[W_OMEGA] : ints[W_OMEGA] + 3 * ints[H_NJ]]
+    spatial = work[ints[W_SA] : ints[W_SA] + 6 * ints[H_NJ]]
+    grav = reals[ints[R_GRAVITY] : ints[R_GRAVITY] + 3]
+    out = work[ints[W_FACC] : ints[W_FACC] + 3 * nc]
+    for c in range(nc):
+        i = cpt[c]
+        j = ptj[i]
+        o6 = 6 * j
+        px, py, pz = ppos[3 * i], ppos[3 * i + 1], ppos[3 * i + 2]
+        alx, aly, alz = spatial[o6 + 3], spatial[o6 + 4], spatial[o6 + 5]
+        ax, ay, az = _cross(alx, aly, alz, px, py, pz)
+        bx, by, bz = _cross(
+            om[3 * j], om[3 * j + 1], om[3 * j + 2], pvel[3 * i], pvel[3 * i + 1], pvel[3 * i + 2]
+        )
+        out[3 * c] = spatial[o6] + grav[0] + ax + bx
+        out[3 * c + 1] = spatial[o6 + 1] + grav[1] + ay + by
+        out[3 * c + 2] = spatial[o6 + 2] + grav[2] + az + bz
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _footpad_geometry(
+    ints: NDArray[np.int64], reals: NDArray[np.float64], work: NDArray[np.float64]
+) -> float:
+    """Terrain normal, depth and rate of every footpad at the state (into W_COUT).
+
+    Returns the largest depth [m] (negative: the smallest clearance).
+    """
+    nc = ints[H_NC]
+    npt = ints[H_NPT]
+    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
+    rad = reals[ints[R_RADIUS] : ints[R_RADIUS] + nc]
+    cout = work[ints[W_COUT] : ints[W_COUT] + C_WIDTH * nc]
+    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
+    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
+    wdel = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc * nc]
+    n3 = 3 * nc
+    deepest = -1e300
+    for c in range(nc):
+        i = cpt[c]
+        o = C_WIDTH * c
+        h, gx, gy = _terrain(ppos[3 * i], ppos[3 * i + 1], ints, reals)
+        inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+        nx, ny, nz = -gx * inv, -gy * inv, inv
+        depth = rad[c] - (ppos[3 * i + 2] - h) * nz
+        if depth > deepest:
+            deepest = depth
+        vx, vy, vz = pvel[3 * i], pvel[3 * i + 1], pvel[3 * i + 2]
+        vn = vx * nx + vy * ny + vz * nz
+        tx, ty, tz = vx - vn * nx, vy - vn * ny, vz - vn * nz
+        cout[o + C_DEPTH] = depth
+        cout[o + C_RATE] = -vn
+        cout[o + C_NX] = nx
+        cout[o + C_NY] = ny
+        cout[o + C_NZ] = nz
+        cout[o + C_SLIP] = math.sqrt(tx * tx + ty * ty + tz * tz)
+        cout[o + C_ACTIVE] = 1.0 if depth > 0.0 else 0.0
+        # mean tangential inverse effective mass: (trace W_cc - n^T W_cc n) / 2
+        row = 3 * c * n3 + 3 * c
+        tr = wdel[row] + wdel[row + n3 + 1] + wdel[row + 2 * n3 + 2]
+        wnn = 0.0
+        nn = (nx, ny, nz)
+        for a in range(3):
+            for b in range(3):
+                wnn += nn[a] * wdel[row + a * n3 + b] * nn[b]
+        cout[o + C_GT] = 0.5 * (tr - wnn)
+    return deepest
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stage_contacts(
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+) -> bool:
+    """The footpads' contact dynamics over the step (:mod:`uavland.contact_step`).
+
+    Needs the kinematics of the state (:func:`stage_forces`) and the footpads' contact-free
+    accelerations (:func:`foot_accelerations`). Writes each footpad's impulse, the contact
+    outputs, energies and peaks, the friction state at the step's end (``W_CNEXT``), the
+    footpads' mean contact forces (``W_CF1``) and the position correction's footpad forces
+    (``W_CF2``, see below); returns whether any footpad touched in the step (else both are
+    zero and need no solve).
+    """
+    nc = ints[H_NC]
+    npt = ints[H_NPT]
+    n3 = 3 * nc
+    dt = reals[ints[R_PARAMS] + P_DT]
+    cpar = reals[ints[R_CPARAMS] : ints[R_CPARAMS] + N_CONTACT_PARAMS]
+    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
+    cout = work[ints[W_COUT] : ints[W_COUT] + C_WIDTH * nc]
+    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
+    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
+    energy = work[ints[W_ENERGY] : ints[W_ENERGY] + E_WIDTH]
+    facc = work[ints[W_FACC] : ints[W_FACC] + n3]
+    cstate = work[ints[W_CSTATE] : ints[W_CSTATE] + STATE_WIDTH * nc]
+    cnext = work[ints[W_CNEXT] : ints[W_CNEXT] + STATE_WIDTH * nc]
+    peak = work[ints[W_PEAK] : ints[W_PEAK] + PEAK_WIDTH * nc]
+    touch = work[ints[W_TOUCH] : ints[W_TOUCH] + TOUCH_WIDTH * nc]
+    impulse = work[ints[W_IMPULSE] : ints[W_IMPULSE] + n3]
+    law0 = work[ints[W_LAW0] : ints[W_LAW0] + nc]
+    # the scratch block (CONTACT_SCRATCH): the footpad integrator's own, then the footpads'
+    # positions, velocities, normals (3 nc each), depths, flags and W traces (nc each)
+    sc = ints[W_CSCRATCH]
+    own = sc + FOOTPAD_SCRATCH * nc + 9
+    scratch = work[sc:own]
+    pos = work[own : own + n3]
+    vel = work[own + n3 : own + 2 * n3]
+    nrm = work[own + 2 * n3 : own + 3 * n3]
+    depth0 = work[own + 3 * n3 : own + 3 * n3 + nc]
+    active = work[own + 3 * n3 + nc : own + 3 * n3 + 2 * nc]
+    g_normal = work[own + 3 * n3 + 2 * nc : own + 3 * n3 + 3 * nc]
+    g_tangent = work[own + 3 * n3 + 3 * nc : own + 3 * n3 + 4 * nc]
+    wdel = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc * nc]
+    energy[E_MAXDEPTH] = _footpad_geometry(ints, reals, work)
+    any_active = False
+    for c in range(nc):
+        i = cpt[c]
+        o = C_WIDTH * c
+        for a in range(3):
+            pos[3 * c + a] = ppos[3 * i + a]
+            vel[3 * c + a] = pvel[3 * i + a]
+        nrm[3 * c] = cout[o + C_NX]
+        nrm[3 * c + 1] = cout[o + C_NY]
+        nrm[3 * c + 2] = cout[o + C_NZ]
+        depth0[c] = cout[o + C_DEPTH]
+        g_tangent[c] = 2.0 * cout[o + C_GT]
+        row = 3 * c * n3 + 3 * c
+        g_normal[c] = wdel[row] + wdel[row + n3 + 1] + wdel[row + 2 * n3 + 2] - g_tangent[c]
+        touching = depth0[c] > 0.0 or cstate[STATE_WIDTH * c] != MODE_NONE
+        if not touching:
+            accel_n = -(
+                nrm[3 * c] * facc[3 * c]
+                + nrm[3 * c + 1] * facc[3 * c + 1]
+                + nrm[3 * c + 2] * facc[3 * c + 2]
+            )
+            touching = crossing_time(depth0[c], cout[o + C_RATE], accel_n, dt) >= 0.0
+        active[c] = 1.0 if touching else 0.0
+        any_active = any_active or touching
+    cf1 = work[ints[W_CF1] : ints[W_CF1] + n3]
+    cf2 = work[ints[W_CF2] : ints[W_CF2] + n3]
+    elastic = 0.0
+    if any_active:
+        rates = cout[C_RATE::C_WIDTH]
+        for c in range(nc):
+            law0[c] = normal_force_scalar(
+                depth0[c], rates[c], cpar[0], cpar[1], cpar[2], int(cpar[3])
+            )
+        nsub = substep_count(dt, nc, active, depth0, rates, g_normal, g_tangent, cstate, law0, cpar)
+        t_start = work[ints[W_CLOCK] + K_STEPS] * dt
+        dissipated, elastic = footpads_step(
+            dt,
+            nsub,
+            t_start,
+            pos,
+            vel,
+            facc,
+            nrm,
+            depth0,
+            wdel,
+            cstate,
+            cnext,
+            cpar,
+            impulse,
+            law0,
+            peak,
+            touch,
+            scratch,
+        )
+        energy[E_CDISS_STEP] = dissipated
+        energy[E_NSUB] = nsub
+        for k in range(n3):
+            cf1[k] = impulse[k] / dt
+
+    else:
+        energy[E_NSUB] = 0
+        energy[E_CDISS_STEP] = 0.0
+        for k in range(STATE_WIDTH * nc):
+            cnext[k] = cstate[k]
+        for k in range(n3):
+            impulse[k] = 0.0
+            cf1[k] = 0.0
+            cf2[k] = 0.0
+        for c in range(nc):
+            law0[c] = 0.0
+    energy[E_CONTACT] = elastic
+    for c in range(nc):
+        o = C_WIDTH * c
+        nx, ny, nz = nrm[3 * c], nrm[3 * c + 1], nrm[3 * c + 2]
+        ix, iy, iz = impulse[3 * c], impulse[3 * c + 1], impulse[3 * c + 2]
+        jn = ix * nx + iy * ny + iz * nz
+        cout[o + C_FN] = law0[c]
+        cout[o + C_FNAPP] = jn / dt
+        cout[o + C_FTX] = (ix - jn * nx) / dt
+        cout[o + C_FTY] = (iy - jn * ny) / dt
+        cout[o + C_FTZ] = (iz - jn * nz) / dt
+        cout[o + C_MODE] = cnext[STATE_WIDTH * c]
+    return any_active
+
+
+@nb.njit(cache=True, error_model="numpy")
+def position_correction(
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    dv: NDArray[np.float64],
+) -> bool:
+    """The footpads' position correction of the step (into ``W_CF2``), after the first solve.
+
+    The semi-implicit update (q += dt v') moves each footpad as if the step's whole velocity
+    change dv = v' - v had come at the step's start; the contact integration follows the
+    contact impulse through the step. At the step's end they differ by e = -dt^2 / 2 a_p -
+    sum_j W_ij (R_j - dt I_j / 2), with a_p = (J dv) / dt the footpad's acceleration in the
+    step and R_j the first moment of footpad j's impulse I_j about the step's start: zero at
+    rest, where both vanish. The state then moves by
+    M^-1 J^T c with W_cc c = e (each footpad's own block, :func:`uavland.aba.resolve_contacts`
+    or ``pin.aba``), which puts the footpads where their contact integration put them. The
+    footpad's acceleration a_p is the one the articulated dynamics gives to dv (not the
+    Delassus matrix of the last refresh), so that the correction vanishes exactly when the
+    footpad does not accelerate.
+
+    Returns whether the correction moves any footpad by more than ``CORRECTION_FLOOR_M`` (the
+    solve is skipped when not: a footpad at rest).
+    """
+    nc = ints[H_NC]
+    n3 = 3 * nc
+    dt = reals[ints[R_PARAMS] + P_DT]
+    wdel = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc * nc]
+    impulse = work[ints[W_IMPULSE] : ints[W_IMPULSE] + n3]
+    cstate = work[ints[W_CSTATE] : ints[W_CSTATE] + STATE_WIDTH * nc]
+    cnext = work[ints[W_CNEXT] : ints[W_CNEXT] + STATE_WIDTH * nc]
+    sc = ints[W_CSCRATCH]
+    moment = work[sc + 4 * n3 : sc + 5 * n3]
+    cf2 = work[ints[W_CF2] : ints[W_CF2] + n3]
+    jdv = work[sc + 5 * n3 : sc + 6 * n3]  # J dv: each footpad's velocity change in the step
+    point_increments(ints, reals, work, dv, jdv)
+    half = 0.5 * dt
+    largest = 0.0
+    for c in range(nc):
+        o = 3 * c
+        if cnext[STATE_WIDTH * c] == MODE_NONE and cstate[STATE_WIDTH * c] == MODE_NONE:
+            cf2[o] = cf2[o + 1] = cf2[o + 2] = 0.0  # in flight over the whole step
+            continue
+        e0 = -half * jdv[o]
+        e1 = -half * jdv[o + 1]
+        e2 = -half * jdv[o + 2]
+        for r in range(n3):
+            dev = moment[r] - half * impulse[r]
+            e0 -= wdel[o * n3 + r] * dev
+            e1 -= wdel[(o + 1) * n3 + r] * dev
+            e2 -= wdel[(o + 2) * n3 + r] * dev
+        cf2[o], cf2[o + 1], cf2[o + 2] = _solve_block3(wdel, o * n3 + o, n3, e0, e1, e2)
+        largest = max(largest, abs(e0), abs(e1), abs(e2))
+    return largest > CORRECTION_FLOOR_M
+
+
+@nb.njit(cache=True, error_model="numpy")
+def point_increments(
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    dv: NDArray[np.float64],
+    out: NDArray[np.float64],
+) -> None:
+    """J dv for each footpad centre (world, 3 nc): the point velocities of a joint velocity dv.
+
+    A pass from the root with the world placements of the kinematics (the state's), no
+    velocity products: the change of each footpad's velocity that dv makes.
+    """
+    nj = ints[H_NJ]
+    nc = ints[H_NC]
+    npt = ints[H_NPT]
+    parent = ints[ints[I_PARENT] : ints[I_PARENT] + nj]
+    jtype = ints[ints[I_JTYPE] : ints[I_JTYPE] + nj]
+    idxv = ints[ints[I_IDXV] : ints[I_IDXV] + nj]
+    axis = reals[ints[R_AXIS] : ints[R_AXIS] + 3 * nj]
+    rot = work[ints[W_ROT] : ints[W_ROT] + 9 * nj]
+    pos = work[ints[W_POS] : ints[W_POS] + 3 * nj]
+    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
+    ptj = ints[ints[I_PTJOINT] : ints[I_PTJOINT] + npt]
+    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
+    # spatial velocity of each body at the world origin, (v_O, omega)
+    vel = work[ints[W_TMP] + TMP_FIXED : ints[W_TMP] + TMP_FIXED + 6 * nj]
+    for j in range(1, nj):
+        o6 = 6 * j
+        iv = idxv[j]
+        r9 = 9 * j
+        if jtype[j] == J_FREEFLYER:
+            wx = rot[r9] * dv[iv + 3] + rot[r9 + 1] * dv[iv + 4] + rot[r9 + 2] * dv[iv + 5]
+            wy = rot[r9 + 3] * dv[iv + 3] + rot[r9 + 4] * dv[iv + 4] + rot[r9 + 5] * dv[iv + 5]
+            wz = rot[r9 + 6] * dv[iv + 3] + rot[r9 + 7] * dv[iv + 4] + rot[r9 + 8] * dv[iv + 5]
+            lx = rot[r9] * dv[iv] + rot[r9 + 1] * dv[iv + 1] + rot[r9 + 2] * dv[iv + 2]
+            ly = rot[r9 + 3] * dv[iv] + rot[r9 + 4] * dv[iv + 1] + rot[r9 + 5] * dv[iv + 2]
+            lz = rot[r9 + 6] * dv[iv] + rot[r9 + 7] * dv[iv + 1] + rot[r9 + 8] * dv[iv + 2]
+            # the linear velocity above is the base origin's: move it to the world origin
+            cx, cy, cz = _cross(pos[3 * j], pos[3 * j + 1], pos[3 * j + 2], wx, wy, wz)
+            vel[o6], vel[o6 + 1], vel[o6 + 2] = lx + cx, ly + cy, lz + cz
+            vel[o6 + 3], vel[o6 + 4], vel[o6 + 5] = wx, wy, wz
+            continue
+        o6p = 6 * parent[j]
+        for k in range(6):
+            vel[o6 + k] = vel[o6p + k]
+        ax, ay, az = axis[3 * j], axis[3 * j + 1], axis[3 * j + 2]
+        ux = rot[r9] * ax + rot[r9 + 1] * ay + rot[r9 + 2] * az
+        uy = rot[r9 + 3] * ax + rot[r9 + 4] * ay + rot[r9 + 5] * az
+        uz = rot[r9 + 6] * ax + rot[r9 + 7] * ay + rot[r9 + 8] * az
+        qd = dv[iv]
+        if jtype[j] == J_REVOLUTE:
+            sx, sy, sz = _cross(pos[3 * j], pos[3 * j + 1], pos[3 * j + 2], ux, uy, uz)
+            vel[o6] += sx * qd
+            vel[o6 + 1] += sy * qd
+            vel[o6 + 2] += sz * qd
+            vel[o6 + 3] += ux * qd
+            vel[o6 + 4] += uy * qd
+            vel[o6 + 5] += uz * qd
+        else:
+            vel[o6] += ux * qd
+            vel[o6 + 1] += uy * qd
+            vel[o6 + 2] += uz * qd
+    for c in range(nc):
+        i = cpt[c]
+        o6 = 6 * ptj[i]
+        cx, cy, cz = _cross(
+            vel[o6 + 3], vel[o6 + 4], vel[o6 + 5], ppos[3 * i], ppos[3 * i + 1], ppos[3 * i + 2]
+        )
+        out[3 * c] = vel[o6] + cx
+        out[3 * c + 1] = vel[o6 + 1] + cy
+        out[3 * c + 2] = vel[o6 + 2] + cz
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stage_advance(
+    q: NDArray[np.float64],
+    v: NDArray[np.float64],
+    a: NDArray[np.float64],
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+) -> None:
+    """Semi-implicit Euler on the Lie group: v += dt a, then q = q (+) dt v.
+
+    The clock and the friction state move on to the step's end.
+    """
+    nv = ints[H_NV]
+    nj = ints[H_NJ]
+    ns = ints[H_NS]
+    nc = ints[H_NC]
+    dt = reals[ints[R_PARAMS] + P_DT]
+    energy = work[ints[W_ENERGY] : ints[W_ENERGY] + E_WIDTH]
+    stau = work[ints[W_STAU] : ints[W_STAU] + ns]
+    sv = ints[ints[I_SV] : ints[I_SV] + ns]
+    skd = reals[ints[R_SKD] : ints[R_SKD] + ns]
+    jtype = ints[ints[I_JTYPE] : ints[I_JTYPE] + nj]
+    idxq = ints[ints[I_IDXQ] : ints[I_IDXQ] + nj]
+    idxv = ints[ints[I_IDXV] : ints[I_IDXV] + nj]
+    for i in range(nv):
+        v[i] += dt * a[i]
+    # servo work with the implicit damping part (-Kd theta dt a) included: tau_n . v_{n+1} dt
+    theta = reals[ints[R_PARAMS] + P_THETA]
+    w = 0.0
+    for k in range(ns):
+        w += (stau[k] - skd[k] * theta * dt * a[sv[k]]) * v[sv[k]]
+    energy[E_SERVO_WORK] += dt * w
+    energy[E_DISS] += energy[E_CDISS_STEP]  # the contacts' dissipation over this step
+    # the displacement: dt v plus the footpads' position correction dq (W_DQC)
+    dq = work[ints[W_DQC] : ints[W_DQC] + nv]
+    for j in range(1, nj):
+        if jtype[j] == J_FREEFLYER:
+            iv = idxv[j]
+            step6 = work[ints[W_TMP] + 45 : ints[W_TMP] + 51]
+            for k in range(6):
+                step6[k] = v[iv + k] + dq[iv + k] / dt
+            integrate_freeflyer(q[idxq[j] : idxq[j] + 7], step6, dt)
+        else:
+            q[idxq[j]] += dt * v[idxv[j]] + dq[idxv[j]]
+    for k in range(nv):
+        dq[k] = 0.0
+    cstate = work[ints[W_CSTATE] : ints[W_CSTATE] + STATE_WIDTH * nc]
+    cnext = work[ints[W_CNEXT] : ints[W_CNEXT] + STATE_WIDTH * nc]
+    for k in range(STATE_WIDTH * nc):
+        cstate[k] = cnext[k]
+    work[ints[W_CLOCK] + K_STEPS] += 1.0
+
+
+@nb.njit(cache=True, error_model="numpy")
+def contact_generalized_forces(
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    slot: int,
+) -> None:
+    """Set tau = J^T f for a footpad force set of :func:`stage_contacts` (W_CF1 or W_CF2).
+
+    The reference path's, which hands them to ``pin.aba``; the compiled path never forms them
+    (:func:`uavland.aba.resolve_contacts`).
+    """
+    nc = ints[H_NC]
+    npt = ints[H_NPT]
+    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
+    pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
+    f = work[ints[slot] : ints[slot] + 3 * nc]
+    for k in range(3 * npt):
+        pf[k] = 0.0
+    for c in range(nc):
+        i = cpt[c]
+        pf[3 * i], pf[3 * i + 1], pf[3 * i + 2] = f[3 * c], f[3 * c + 1], f[3 * c + 2]
+    for k in range(tau.size):
+        tau[k] = 0.0
+    _generalized_forces(ints, reals, work, tau)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def law_forces(
+    q: NDArray[np.float64],
+    v: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+) -> int:
+    """Generalized forces of the force laws at a state, without memory (the reference's).
+
+    Absorbers and servos as :func:`stage_forces`; each footpad in contact adds its normal law
+    and *sliding* friction, -mu(s) F_n along its slip (s the slip speed): the continuous
+    dynamics of a sliding or bouncing footpad, for :func:`uavland.integrators.rk4_reference`.
+    """
+    status = stage_forces(q, v, tau, ints, reals, work, False)
+    if status != STATUS_OK:
+        return status
+    nc = ints[H_NC]
+    npt = ints[H_NPT]
+    cpar = reals[ints[R_CPARAMS] : ints[R_CPARAMS] + N_CONTACT_PARAMS]
+    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
+    cout = work[ints[W_COUT] : ints[W_COUT] + C_WIDTH * nc]
+    pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
+    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
+    _footpad_geometry(ints, reals, work)
+    for k in range(3 * npt):
+        pf[k] = 0.0
+    for c in range(nc):
+        o = C_WIDTH * c
+        depth = cout[o + C_DEPTH]
+        if depth <= 0.0:
+            continue
+        i = cpt[c]
+        nx, ny, nz = cout[o + C_NX], cout[o + C_NY], cout[o + C_NZ]
+        fn = normal_force_scalar(depth, cout[o + C_RATE], cpar[0], cpar[1], cpar[2], int(cpar[3]))
+        vx, vy, vz = pvel[3 * i], pvel[3 * i + 1], pvel[3 * i + 2]
+        vn = vx * nx + vy * ny + vz * nz
+        tx, ty, tz = vx - vn * nx, vy - vn * ny, vz - vn * nz
+        speed = math.sqrt(tx * tx + ty * ty + tz * tz)
+        ft = 0.0
+        if speed > 0.0:
+            ft = stribeck_scalar(speed, cpar[4], cpar[5], cpar[6]) * fn / speed
+        pf[3 * i] = fn * nx - ft * tx
+        pf[3 * i + 1] = fn * ny - ft * ty
+        pf[3 * i + 2] = fn * nz - ft * tz
+    extra = np.zeros(tau.size)
+    _generalized_forces(ints, reals, work, extra)
+    for k in range(tau.size):
+        tau[k] += extra[k]
     return STATUS_OK

@@ -8,17 +8,19 @@ against the paper's published figures replaces them in :meth:`Physics.paper`.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 from uavland.absorber import AbsorberParams
 from uavland.actuators import ServoParams
+from uavland.constants import STANDARD_GRAVITY
 from uavland.contact import ContactParams, FrictionParams
 from uavland.errors import ParameterError
 
-#: Contact damping fitted to the paper's step peak (``uavland calibrate``, 2026-12-13) [N s/m].
-PAPER_CONTACT_DAMPING = 1695.0
+#: Contact damping fitted to the paper's step peak (``uavland calibrate``, 2026-12-15) [N s/m].
+PAPER_CONTACT_DAMPING = 1763.0
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -38,7 +40,7 @@ class Physics:
     friction: FrictionParams = field(default_factory=FrictionParams)
     absorber: AbsorberParams = field(default_factory=AbsorberParams)
     servo: ServoParams = field(default_factory=ServoParams)
-    gravity: float = 9.81
+    gravity: float = STANDARD_GRAVITY
     max_speed: float = 1.0e3
 
     def __post_init__(self) -> None:
@@ -62,7 +64,7 @@ class Physics:
         """The physics of the paper's UAV: the defaults with the calibrated values.
 
         Calibrated (``uavland calibrate``, see :mod:`uavland.calibration`): the contact
-        damping D = 1695 N s/m, fitted to the leg-1 peak of the drop on the 0.05 m step
+        damping D = 1763 N s/m, fitted to the leg-1 peak of the drop on the 0.05 m step
         (2644 N). The friction level could not be fitted to the flat-ground boundary (1.728
         m/s) within mu_s <= 1.2: uavland's vehicle stays up to several m/s (docs/validation),
         so the friction keeps its starting values.
@@ -97,8 +99,19 @@ class Physics:
         kwargs: dict[str, Any] = {}
         for name, kind in groups.items():
             if name in data:
+                fields = dict(data[name])
+                if name == "friction" and "v_eps" in fields:
+                    # uavland 0.1's regularisation speed: the elasto-plastic friction of 0.2
+                    # needs none (a file written by 0.1 still loads, with the new model)
+                    warnings.warn(
+                        "friction.v_eps is ignored: friction sticks through the pad's "
+                        "tangential stiffness since uavland 0.2 (FrictionParams.stiffness)",
+                        DeprecationWarning,
+                        stacklevel=2,
+                    )
+                    del fields["v_eps"]
                 try:
-                    kwargs[name] = kind(**dict(data[name]))
+                    kwargs[name] = kind(**fields)
                 except TypeError as exc:
                     raise ParameterError(name, f"has an unknown field: {exc}") from exc
         for name in ("gravity", "max_speed"):

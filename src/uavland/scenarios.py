@@ -32,10 +32,11 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from uavland.constants import STANDARD_GRAVITY
 from uavland.errors import ParameterError
 from uavland.gear import adapt, rest_on_terrain
 from uavland.physics import Physics
-from uavland.simulation import CONTROL_RATE_HZ, Controller, Simulation, State
+from uavland.simulation import DEFAULT_DT, Controller, Simulation, State
 from uavland.stability import StabilityHistory, stability_history
 from uavland.terrain import Terrain
 from uavland.trajectory import Trajectory
@@ -51,7 +52,7 @@ ROLL_SETTLE_BAND_DEG = 0.5
 #: Steady values are averaged over the last part of the run [s].
 STEADY_WINDOW_S = 0.2
 #: Gravity used for the drop height and time [m/s^2] when the physics does not say.
-G = 9.81
+G = STANDARD_GRAVITY
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,19 +143,24 @@ def landing_metrics(
 ) -> dict[str, Any]:
     """The figures of a landing (the ``uavland drop --json`` contract).
 
-    Keys: ``overturned``, ``overturn_time_s``, ``touchdown_time_s``, ``peak_normal_force_n``
-    and ``peak_normal_force_time_s`` (per footpad), ``min_vertical_velocity_mps`` (the paper's
+    Keys: ``overturned``, ``overturn_time_s``, ``touchdown_time_s`` (the first footpad's,
+    located inside its step), ``peak_normal_force_n`` and ``peak_normal_force_time_s`` (per
+    footpad: the supremum of the normal law over the run, kept by the engine at every sub-step,
+    not a logged sample), ``peak_applied_normal_force_n`` and
+    ``peak_applied_normal_force_time_s`` (per footpad: the largest mean force one step
+    applied, impulse / dt, and its step's start), ``min_vertical_velocity_mps`` (the paper's
     sign: negative on the rebound), ``steady_roll_deg``, ``steady_stroke_m`` (per absorber),
     ``steady_total_normal_force_n``, ``roll_settle_time_s``, ``min_stability_distance_m``,
     ``energy_balance_error_j``, ``steps``, ``wall_time_s``, ``stop_reason``.
     """
     t = trajectory.time
     fn = trajectory.normal_force
-    touching = np.flatnonzero(trajectory.contact_active.any(axis=1))
-    touchdown = float(t[touching[0]]) if touching.size else None
+    touched = trajectory.touchdown_times
+    touched = touched[np.isfinite(touched)]
+    touchdown = float(np.min(touched)) if touched.size else None
     after = t >= (touchdown if touchdown is not None else t[-1])
-    peaks = fn.max(axis=0)
-    peak_times = t[np.argmax(fn, axis=0)]
+    peaks = trajectory.peak_normal_force
+    peak_times = trajectory.peak_normal_force_time
     vz_paper = trajectory.vertical_velocity
     window = t >= t[-1] - STEADY_WINDOW_S
     roll = trajectory.roll_deg
@@ -172,6 +178,8 @@ def landing_metrics(
         "touchdown_time_s": touchdown,
         "peak_normal_force_n": peaks.tolist(),
         "peak_normal_force_time_s": peak_times.tolist(),
+        "peak_applied_normal_force_n": trajectory.peak_applied_normal_force.tolist(),
+        "peak_applied_normal_force_time_s": trajectory.peak_applied_normal_force_time.tolist(),
         "min_vertical_velocity_mps": float(np.min(vz_paper[after])) if after.any() else None,
         "steady_roll_deg": final_roll,
         "steady_stroke_m": (stroke[window].mean(axis=0).tolist() if stroke.shape[1] else []),
@@ -196,13 +204,13 @@ def land(
     gear: GearName | None = None,
     start: Start = "drop",
     duration: float = 2.0,
-    dt: float = 2e-4,
+    dt: float = DEFAULT_DT,
     physics: Physics | None = None,
-    log_rate: float = 1000.0,
+    log_rate: float | None = None,
     stop_on_overturn: bool = False,
     settle: bool = False,
     controller: Controller | None = None,
-    control_rate: float = CONTROL_RATE_HZ,
+    control_rate: float | None = None,
 ) -> LandingResult:
     """Simulate one landing and evaluate the paper's criteria.
 
@@ -216,13 +224,14 @@ def land(
         duration: Simulated time [s].
         dt: Time step [s].
         physics: Physical parameters; default :meth:`Physics.paper`.
-        log_rate: Logging rate [Hz].
+        log_rate: Logging rate [Hz]; default 1 kHz or the nearest exact rate below it (see
+            :meth:`Simulation.run <uavland.simulation.Simulation.run>`).
         stop_on_overturn: Stop at the first sample whose stability distance is negative.
         settle: Stop once the vehicle has settled.
         controller: A landing controller commanding the servos during the landing (see
             :meth:`Simulation.run <uavland.simulation.Simulation.run>`); its ``reset(sim)``
             method, if it has one, gets the simulation (servo names, adapted targets) first.
-        control_rate: The controller's rate [Hz].
+        control_rate: The controller's rate [Hz] (default as ``log_rate``).
     """
     if gear is None:
         gear = (

@@ -37,8 +37,12 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from uavland import _jitcache
+from uavland import contact_step as CS
 from uavland import kernel as K
 from uavland.aba import advance as compiled_advance
+from uavland.aba import compute as compiled_compute
+from uavland.aba import spatial_accelerations
+from uavland.constants import DEFAULT_DT, STANDARD_GRAVITY
 from uavland.errors import (
     ContactError,
     InitialPenetrationError,
@@ -61,12 +65,15 @@ EFFECTIVE_MASS_REFRESH_S = 4e-3
 #: Effective masses are refreshed while a footpad is within this of the terrain [m]: farther
 #: than a footpad travels in one refresh period at 25 m/s.
 CONTACT_PROXIMITY_M = 0.1
+#: The servos' damping is integrated by the theta-method with this theta: the derivative gain
+#: enters the joint armature as theta dt Kd, so ABA solves (M + theta dt Kd) a = tau - Kd v,
+#: the damping torque at v + theta dt a. 1/2 is the implicit midpoint rule (second order,
+#: A-stable); 1 was backward Euler (first order).
+SERVO_IMPLICIT = 0.5
 #: Safety factor on the explicit stability limit 2 / omega for the stable-step estimate.
 STABLE_STEP_SAFETY = 0.5
 
 StopCondition = Callable[[float, NDArray[np.float64], NDArray[np.float64]], bool]
-#: Default rate of a controller's calls [Hz].
-CONTROL_RATE_HZ = 1000.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,11 +106,17 @@ class State:
         t: Time [s].
         q: Configuration (Pinocchio's: base position, base quaternion x y z w, joints).
         v: Velocity (Pinocchio's: base linear and angular velocity in the base frame, joints).
+        contact: The footpads' contact state, (n_footpads, 8): friction mode (-1 no contact, 0
+            sticking, 1 sliding), the anchor of the pad's tangential spring (world, 3), the
+            slider's velocity (3) [m/s] and the contact's age [s], see
+            :mod:`uavland.contact_step`; None for a state without contact (its footpads must
+            start clear of the terrain).
     """
 
     t: float
     q: NDArray[np.float64]
     v: NDArray[np.float64]
+    contact: NDArray[np.float64] | None = None
 
     @classmethod
     def at_rest(cls, q: ArrayLike, t: float = 0.0) -> State:
@@ -185,6 +198,40 @@ REFRESH_ANGLE_TOLERANCE_RAD = 1e-3
 DYNAMICS = ("compiled", "pinocchio")
 
 
+#: A rate is exact when 1 / (rate dt) is within this of a whole number (relative) [-].
+RATE_TOLERANCE = 1e-9
+#: The default logging and control rate, or the nearest exact rate below it [Hz].
+DEFAULT_RATE_HZ = 1000.0
+
+
+def steps_per_period(name: str, rate: float | None, dt: float) -> int:
+    """Steps between two samples of a rate that the step ``dt`` must divide exactly.
+
+    ``None`` takes 1 kHz, or the nearest exact rate below it (every ceil(1 / (1000 dt)) steps).
+
+    Raises:
+        ParameterError: A rate that is not positive and finite, or whose period is not a
+            whole number of steps; the message names the nearest rates the step can honour.
+    """
+    if rate is None:
+        return max(1, math.ceil(1.0 / (DEFAULT_RATE_HZ * dt) - RATE_TOLERANCE))
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not math.isfinite(rate):
+        raise ParameterError(name, f"must be > 0 [Hz], got {rate!r}")
+    if rate <= 0.0:
+        raise ParameterError(name, f"must be > 0 [Hz], got {rate!r}")
+    period = 1.0 / (rate * dt)
+    n = max(1, int(round(period)))
+    if abs(period - n) > RATE_TOLERANCE * max(period, 1.0):
+        lo, hi = max(1, math.floor(period)), math.ceil(period)
+        options = sorted({1.0 / (hi * dt), 1.0 / (lo * dt)})
+        raise ParameterError(
+            name,
+            f"{rate:g} Hz is not a whole number of steps of dt = {dt:g} s ({period:.6g} steps); "
+            f"the nearest exact rates are {' and '.join(f'{r:.6g} Hz' for r in options)}",
+        )
+    return n
+
+
 def _moved(q: NDArray[np.float64], reference: NDArray[np.float64]) -> bool:
     """Whether the orientation or a joint moved by more than the refresh tolerance."""
     if q.size > 7 and float(np.max(np.abs(q[7:] - reference[7:]))) > REFRESH_ANGLE_TOLERANCE_RAD:
@@ -248,7 +295,7 @@ class Simulation:
         vehicle: Vehicle,
         terrain: Terrain,
         physics: Physics | None = None,
-        dt: float = 2e-4,
+        dt: float = DEFAULT_DT,
         targets: ArrayLike | None = None,
         warn_stable_step: bool = True,
         dynamics: str = "compiled",
@@ -323,7 +370,7 @@ class Simulation:
                     )
                 )
                 # Implicit servo damping: backward Euler of -Kd v through the armature.
-                model.armature[model.joints[mj].idx_v] += self.dt * servo.kd
+                model.armature[model.joints[mj].idx_v] += SERVO_IMPLICIT * self.dt * servo.kd
             self.servo_joint_names = tuple(str(base.names[j]) for j in motor_joint_ids)
         self.model = model
         self.data = model.createData()
@@ -376,9 +423,27 @@ class Simulation:
         prims, hf = pack_terrain(self.terrain)
         ph = self.physics
         c, f, a = ph.contact, ph.friction, ph.absorber
+        cparams = np.zeros(CS.N_CONTACT_PARAMS)
+        cparams[[CS.P_K, CS.P_D, CS.P_HC, CS.P_LAW]] = (
+            c.stiffness,
+            c.damping,
+            c.hc_damping,
+            c.law_code,
+        )
+        cparams[[CS.P_MUS, CS.P_MUM, CS.P_VM, CS.P_KT, CS.P_CT]] = (
+            f.mu_s,
+            f.mu_m,
+            f.v_m,
+            f.stiffness,
+            f.damping,
+        )
+        cparams[CS.P_RATE] = CS.SUBSTEP_RATE
+        cparams[CS.P_RATE_SETTLED] = CS.SETTLED_SUBSTEP_RATE
+        cparams[CS.P_TRANSIENT] = CS.TRANSIENT_TIME_CONSTANTS
+        n_feet = max(1, len(self.vehicle.footpads))
+        weight_share = self.vehicle.total_mass * self.physics.gravity / n_feet
+        cparams[CS.P_LIGHT] = CS.LIGHT_LOAD_FRACTION * weight_share
         params = np.zeros(K.N_PARAMS)
-        params[[K.P_CK, K.P_CD, K.P_CHC]] = (c.stiffness, c.damping, c.hc_damping)
-        params[[K.P_MUS, K.P_MUM, K.P_VM, K.P_VEPS]] = (f.mu_s, f.mu_m, f.v_m, f.v_eps)
         params[[K.P_AK, K.P_AD, K.P_AF0, K.P_AKS, K.P_ADS]] = (
             a.stiffness,
             a.damping,
@@ -388,6 +453,7 @@ class Simulation:
         )
         params[K.P_VMAX] = ph.max_speed
         params[K.P_DT] = self.dt
+        params[K.P_THETA] = SERVO_IMPLICIT
         ns = len(self.servo_idx)
         nc = len(contact_pts)
         na = len(abs_up)
@@ -395,7 +461,6 @@ class Simulation:
         pk = _Packer()
         h = pk.header
         h[[K.H_NJ, K.H_NPT, K.H_NC, K.H_NA, K.H_NS, K.H_NPRIM]] = (nj, npt, nc, na, ns, len(prims))
-        h[K.H_LAW] = c.law_code
         h[K.H_NQ], h[K.H_NV] = model.nq, model.nv
         pk.ints(K.I_PARENT, parent)
         pk.ints(K.I_JTYPE, jtype)
@@ -440,11 +505,8 @@ class Simulation:
             pk.reals(K.R_HFY, [])
             pk.reals(K.R_HFZ, [])
         pk.reals(K.R_PARAMS, params)
+        pk.reals(K.R_CPARAMS, cparams)
         pk.reals(K.R_GINV, np.zeros(9 * nc * nc))
-        basis0 = np.tile([1.0, 0.0, 0.0, 0.0, 1.0, 0.0], nc)  # replaced at the first refresh
-        pk.reals(K.R_TBASIS, basis0)
-        pk.reals(K.R_GNN, np.zeros(nc))
-        pk.reals(K.R_WTT, np.zeros(4 * nc * nc))
         # The compiled ABA (uavland.aba): body inertias (mass, centre of mass and rotational
         # inertia about it, in the joint frame), the armature (with the servo damping's
         # implicit part) and gravity; its scratch.
@@ -468,6 +530,23 @@ class Simulation:
             (K.W_DINV, model.nv),
             (K.W_UU, model.nv),
             (K.W_DROOT, 36),
+            (K.W_PA2, 6 * nj),
+            (K.W_A2, 6 * nj),
+            (K.W_UU2, model.nv),
+            (K.W_ACC2, model.nv),
+            (K.W_FACC, 3 * nc),
+            (K.W_CSTATE, CS.STATE_WIDTH * nc),
+            (K.W_CNEXT, CS.STATE_WIDTH * nc),
+            (K.W_PEAK, CS.PEAK_WIDTH * nc),
+            (K.W_TOUCH, CS.TOUCH_WIDTH * nc),
+            (K.W_IMPULSE, 3 * nc),
+            (K.W_LAW0, nc),
+            (K.W_CSCRATCH, K.contact_scratch_size(nc)),
+            (K.W_CLOCK, K.K_WIDTH),
+            (K.W_DQC, model.nv),
+            (K.W_CF1, 3 * nc),
+            (K.W_CF2, 3 * nc),
+            (K.W_TMP, K.tmp_size(nj)),
         ):
             pk.work(slot, size)
         pk.work(K.W_ROT, 9 * nj)
@@ -484,8 +563,6 @@ class Simulation:
         pk.work(K.W_AOUT, K.A_WIDTH * na)
         pk.work(K.W_ENERGY, K.E_WIDTH)
         pk.work(K.W_STAU, ns)
-        pk.work(K.W_VPREV, 6 * nc)
-        pk.work(K.W_SCRATCH, 14 * nc + 4 * nc * nc)
         self._ints, self._reals, self._work = pk.build()
         self._contact_points = np.array(contact_pts, dtype=np.int64)
         self.n_contacts, self.n_absorbers = nc, na
@@ -503,6 +580,13 @@ class Simulation:
         self._stau = w[hi[K.W_STAU] : hi[K.W_STAU] + ns]
         self._default_starget = self._starget.copy()
         self._jac = np.zeros((nc, 3, model.nv))
+        self._cstate = w[hi[K.W_CSTATE] : hi[K.W_CSTATE] + CS.STATE_WIDTH * nc].reshape(
+            nc, CS.STATE_WIDTH
+        )
+        self._peak = w[hi[K.W_PEAK] : hi[K.W_PEAK] + CS.PEAK_WIDTH * nc].reshape(nc, CS.PEAK_WIDTH)
+        self._touch = w[hi[K.W_TOUCH] : hi[K.W_TOUCH] + CS.TOUCH_WIDTH * nc].reshape(
+            nc, CS.TOUCH_WIDTH
+        )
 
     # ------------------------------------------------------------------------ helpers
     def servo_targets(self) -> NDArray[np.float64]:
@@ -526,8 +610,8 @@ class Simulation:
         index_map: list[tuple[int, int, int]],
     ) -> NDArray[np.float64]:
         array = np.asarray(values, dtype=float)
-        if array.shape == (n_model,) and not self.locked:
-            return array.copy()
+        if array.shape == (n_model,) and (not self.locked or n_model != n_full):
+            return array.copy()  # already this simulation's model (a logged state, say)
         if array.shape != (n_full,):
             raise ParameterError(name, f"must have {n_full} entries, got {array.shape}")
         out = np.empty(n_model)
@@ -559,15 +643,18 @@ class Simulation:
         minv = pin.computeMinverse(self.model, self.data, q)  # upper triangle filled
         K.point_jacobians(self._ints, self._reals, self._work, self._contact_points, self._jac)
         K.contact_inverse_mass(self._jac, minv, self._ginv)
-        K.tangent_delassus(self._ints, self._reals, self._work)
 
     def estimate_stable_step(self, q: ArrayLike | None = None) -> float:
-        """Estimated largest stable explicit step [s] from the stiffest element.
+        """Estimated largest stable step [s] from the stiffest element.
 
-        The contact is linearised at four times its static penetration under m g / n (a
-        typical impact), the absorber stops at their full rate; each against the smallest
-        effective mass it drives (from CRBA through the Jacobians). The limit is
-        ``STABLE_STEP_SAFETY * 2 / omega``.
+        The absorber stops, integrated explicitly by the step, limit it to
+        ``STABLE_STEP_SAFETY * 2 / omega`` with omega from their full rate against the smallest
+        effective mass they drive. The contacts are integrated on sub-steps
+        (:mod:`uavland.contact_step`) and limit the step only where even
+        ``MAX_SUBSTEPS`` sub-steps would not resolve them: their fastest rate (the normal
+        law linearised at four times the static penetration under m g / n, a typical
+        impact, its damping, and the pad's tangential spring and damper) against the
+        footpads' largest inverse effective mass.
         """
         qm = self.to_model_q(self.vehicle.nominal_configuration() if q is None else q)
         vm = np.zeros(self.model.nv)
@@ -575,11 +662,22 @@ class Simulation:
         self.refresh_effective_masses(qm)
         ph = self.physics
         n = max(self.n_contacts, 1)
-        weight = self.vehicle.total_mass * max(ph.gravity, 9.81)
+        weight = self.vehicle.total_mass * max(ph.gravity, STANDARD_GRAVITY)
         static = (weight / (n * ph.contact.stiffness)) ** (2.0 / 3.0)
         k_contact = 1.5 * ph.contact.stiffness * math.sqrt(4.0 * static)
-        g_normal = max(float(np.max(np.linalg.eigvalsh(self._ginv))), 1e-12) if n else 1e-12
-        limits = {"contact stiffness": 2.0 / math.sqrt(k_contact * g_normal)}
+        c_contact = (
+            ph.contact.damping
+            if ph.contact.law == "kelvin-voigt"
+            else ph.contact.hc_damping * ph.contact.stiffness * (4.0 * static) ** 1.5
+        )
+        g = max(float(np.max(np.linalg.eigvalsh(self._ginv))), 1e-12) if n else 1e-12
+        fastest = max(
+            math.sqrt(k_contact * g),
+            c_contact * g,
+            math.sqrt(ph.friction.stiffness * g),
+            ph.friction.damping * g,
+        )
+        limits = {"contact (sub-steps)": CS.MAX_SUBSTEPS * CS.SUBSTEP_RATE / fastest}
         if self.n_absorbers:
             hi = self._ints
             pts = np.arange(2 * self.n_absorbers, dtype=np.int64) + self.n_contacts
@@ -601,11 +699,7 @@ class Simulation:
         return STABLE_STEP_SAFETY * limits[cause]
 
     def _clear_effective_masses(self) -> None:
-        hi = self._ints
-        nc = self.n_contacts
         self._ginv[:] = 0.0
-        self._reals[hi[K.R_GNN] : hi[K.R_GNN] + nc] = 0.0
-        self._reals[hi[K.R_WTT] : hi[K.R_WTT] + 4 * nc * nc] = 0.0
 
     def contact_depths(self, q: ArrayLike) -> NDArray[np.float64]:
         """Penetration depth of each footpad at configuration q [m] (negative: clearance)."""
@@ -622,21 +716,26 @@ class Simulation:
         state: State | tuple[ArrayLike, ArrayLike],
         duration: float,
         *,
-        log_rate: float = 1000.0,
+        log_rate: float | None = None,
         stop: StopCondition | Sequence[StopCondition] | None = None,
         settle: bool = False,
         settle_speed: float = 1e-3,
         settle_time: float = 0.1,
         controller: Controller | None = None,
-        control_rate: float = CONTROL_RATE_HZ,
+        control_rate: float | None = None,
     ) -> Trajectory:
         """Run from a state for a duration; return the logged trajectory.
 
         Args:
-            state: Initial :class:`State`, or a pair (q, v) of the vehicle's full model.
-            duration: Simulated time [s].
-            log_rate: Logging rate [Hz] (rounded to a whole number of steps; the final state
-                is always logged).
+            state: Initial :class:`State` (for instance ``Trajectory.state(-1)`` of an earlier
+                run, which carries the footpads' friction state and may start in contact), or
+                a pair (q, v) of the vehicle's full model (footpads at most
+                ``INITIAL_PENETRATION_TOLERANCE_M`` inside the terrain).
+            duration: Simulated time [s] (rounded to a whole number of steps).
+            log_rate: Logging rate [Hz]: a sample every n steps, so 1 / (log_rate dt) must be a
+                whole number (within 1e-9), else the run refuses it and names the nearest
+                rates it can honour. Default: 1 kHz, or the nearest exact rate below it. The
+                final state is always logged.
             stop: Callable(s) ``f(t, q, v) -> bool`` checked at each logged sample; the run
                 stops at the first True (the trajectory says which).
             settle: Stop once the vehicle has settled: every velocity below ``settle_speed``
@@ -651,7 +750,8 @@ class Simulation:
                 of latency, as a real controller's. Every run starts from the simulation's
                 targets and zero feedforward torques; a controller with a ``reset(sim)``
                 method gets this simulation at the start of every run.
-            control_rate: Calls per second [Hz] (rounded to a whole number of steps).
+            control_rate: Calls per second [Hz], exact as ``log_rate`` (default 1 kHz or the
+                nearest exact rate below it).
 
         Raises:
             InitialPenetrationError: A footpad starts inside the terrain.
@@ -660,18 +760,25 @@ class Simulation:
             ParameterError: Bad arguments, or a controller's command that does not fit the
                 servos (wrong length, non-finite values; any command with no servos).
         """
-        if not (math.isfinite(duration) and duration > 0.0):
+        if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
             raise ParameterError("duration", f"must be > 0 [s], got {duration!r}")
         if controller is not None and not callable(controller):
             raise ParameterError("controller", f"must be callable f(t, q, v), got {controller!r}")
-        if not (isinstance(control_rate, (int, float)) and math.isfinite(control_rate)):
-            raise ParameterError("control_rate", f"must be > 0 [Hz], got {control_rate!r}")
-        if control_rate <= 0.0:
-            raise ParameterError("control_rate", f"must be > 0 [Hz], got {control_rate!r}")
-        if not (math.isfinite(log_rate) and log_rate > 0.0):
-            raise ParameterError("log_rate", f"must be > 0 [Hz], got {log_rate!r}")
+        dt = self.dt
+        log_every = steps_per_period("log_rate", log_rate, dt)
+        control_every = steps_per_period("control_rate", control_rate, dt)
+        n_steps = max(1, int(round(duration / dt)))
+        contact_state: NDArray[np.float64] | None = None
         if isinstance(state, State):
             t0, q_in, v_in = state.t, np.asarray(state.q), np.asarray(state.v)
+            if state.contact is not None:
+                contact_state = np.asarray(state.contact, dtype=float)
+                if contact_state.shape != (self.n_contacts, CS.STATE_WIDTH):
+                    raise ParameterError(
+                        "state.contact",
+                        f"must have shape ({self.n_contacts}, {CS.STATE_WIDTH}) (one friction "
+                        f"state per footpad), got {contact_state.shape}",
+                    )
         else:
             t0, q_in, v_in = 0.0, np.asarray(state[0]), np.asarray(state[1])
         q = self.to_model_q(q_in)
@@ -683,17 +790,21 @@ class Simulation:
                 f"the initial state holds a non-finite value (NaN/Inf) in "
                 f"{self._coordinate_name(int(bad[0]))} at t = {t0:.6g} s (step 0)"
             )
-        depth = self.contact_depths(q_in if np.size(q_in) == self.vehicle.nq else q)
-        worst = int(np.argmax(depth))
-        if depth[worst] > INITIAL_PENETRATION_TOLERANCE_M:
+        depth = self.contact_depths(q)
+        worst = int(np.argmax(depth)) if depth.size else 0
+        radius = np.array([f.radius for f in self.vehicle.footpads])
+        if depth.size and contact_state is not None and depth[worst] >= radius[worst]:
             raise InitialPenetrationError(
                 f"footpad {self.vehicle.footpads[worst].name} starts {depth[worst]:.6g} m inside "
-                f"the terrain (tolerance {INITIAL_PENETRATION_TOLERANCE_M:g} m); lift the vehicle"
+                f"the terrain, deeper than its radius {radius[worst]:g} m"
             )
-        dt = self.dt
-        n_steps = int(round(duration / dt))
-        log_every = max(1, int(round(1.0 / (log_rate * dt))))
-        refresh_every = max(1, int(round(EFFECTIVE_MASS_REFRESH_S / dt)))
+        if depth.size and contact_state is None and depth[worst] > INITIAL_PENETRATION_TOLERANCE_M:
+            raise InitialPenetrationError(
+                f"footpad {self.vehicle.footpads[worst].name} starts {depth[worst]:.6g} m inside "
+                f"the terrain (tolerance {INITIAL_PENETRATION_TOLERANCE_M:g} m); lift the "
+                "vehicle, or continue from a State of an earlier run (Trajectory.state), which "
+                "carries the footpads' contact"
+            )
         n_log = n_steps // log_every + 2
         nc, na = self.n_contacts, self.n_absorbers
         log_t = np.empty(n_log)
@@ -703,6 +814,7 @@ class Simulation:
         log_a = np.empty((n_log, na, K.A_WIDTH))
         log_e = np.empty((n_log, K.E_WIDTH))
         log_p = np.empty((n_log, nc, 3))
+        log_cs = np.empty((n_log, nc, CS.STATE_WIDTH))
         ns = len(self.servo_idx)
         log_st = np.empty((n_log, ns))
         log_sg = np.empty((n_log, ns))
@@ -712,7 +824,7 @@ class Simulation:
                 "this simulation has no servos to command (locked motors, or a vehicle without "
                 "legs)",
             )
-        control_every = max(1, int(round(1.0 / (control_rate * dt))))
+        refresh_every = max(1, int(round(EFFECTIVE_MASS_REFRESH_S / dt)))
         reset = getattr(controller, "reset", None)
         if callable(reset):
             reset(self)
@@ -722,39 +834,42 @@ class Simulation:
             [] if stop is None else ([stop] if callable(stop) else list(stop))
         )
         ints, reals, work = self._ints, self._reals, self._work
-        model, data = self.model, self.data
         # q, v and tau live back to back in one buffer: Pinocchio takes the views, the kernel
         # takes the buffer (one argument instead of three).
-        nq_, nv_ = model.nq, model.nv
+        nq_, nv_ = self.model.nq, self.model.nv
         packed = np.zeros(nq_ + 2 * nv_)
         packed[:nq_] = q
         packed[nq_ : nq_ + nv_] = v
         q = packed[:nq_]
         v = packed[nq_ : nq_ + nv_]
-        tau = packed[nq_ + nv_ :]
-        a = np.zeros(model.nv)
+        a = np.zeros(nv_)
         self._work[:] = 0.0  # no forces, energies or velocities carried over from a past run
+        self._cstate[:] = CS.MODE_NONE if contact_state is None else contact_state
+        self._peak[:] = 0.0
+        self._touch[:] = -1.0
         self._clear_effective_masses()
-        step = K.step_packed
-        aba = pin.aba
-        advance = compiled_advance
         compiled = self.dynamics == "compiled"
         cout = self._cout
-        radius = np.array([f.radius for f in self.vehicle.footpads])
-        ints[K.H_ADVANCE] = 0
-        status = step(packed, a, ints, reals, work)
-        ints[K.H_ADVANCE] = 1
+        energy = self._energy
+        refreshed_at: NDArray[np.float64] | None = None
+        # The first computation at the start, with the effective masses of a footpad near
+        # contact already in place (a touchdown start's first contact force needs them).
+        if float(np.max(depth, initial=-np.inf)) > -CONTACT_PROXIMITY_M:
+            K.kinematics(q, v, ints, reals, work)  # the refresh reads the placements
+            self.refresh_effective_masses(q)
+            refreshed_at = q.copy()
+        status = self._compute(packed, a, False)
         n_logged = 0
         reason = "duration"
         calm_since: float | None = None
         wall = time.perf_counter()
         k = 0
-        energy = self._energy
         next_log = 0
-        next_refresh = 0
+        next_refresh = refresh_every
         next_control = 0 if controller is not None else n_steps + 1
-        refreshed_at: NDArray[np.float64] | None = None
         while True:
+            if status:
+                self._diverged(status, t0 + k * dt, k)
             if k == next_log:
                 t = t0 + k * dt
                 log_t[n_logged] = t
@@ -762,8 +877,9 @@ class Simulation:
                 log_v[n_logged] = v
                 log_c[n_logged] = cout
                 log_a[n_logged] = self._aout
-                log_e[n_logged] = self._energy
+                log_e[n_logged] = energy
                 log_p[n_logged] = self._ptpos[self._contact_points]
+                log_cs[n_logged] = self._cstate
                 log_st[n_logged] = self._stau
                 log_sg[n_logged] = self._starget
                 n_logged += 1
@@ -800,35 +916,24 @@ class Simulation:
                 self._command(controller(t0 + k * dt, *self._read_only(q, v)), t0 + k * dt)
                 next_control = k + control_every
             # The hot loop, up to the next log, refresh or control call: one compiled call for
-            # the whole block (ABA and kernel), or pin.aba and one kernel call per step.
+            # the whole block, or the reference path's calls step by step.
             block = min(next_log, next_refresh, next_control) - k
             if compiled:
-                failed = advance(packed, a, ints, reals, work, block)
+                failed = compiled_advance(packed, a, ints, reals, work, block)
                 status = int(energy[K.E_STATUS]) if failed else K.STATUS_OK
-                done = failed
+                k += failed if failed else block
             else:
-                done = 0
-                for i in range(block):
-                    a = aba(model, data, q, v, tau)
-                    status = step(packed, a, ints, reals, work)
+                for _ in range(block):
+                    K.stage_advance(q, v, a, ints, reals, work)
+                    k += 1
+                    status = self._compute(packed, a, True)
                     if status:
-                        done = i + 1
                         break
-            if status:
-                k += done
-                index = int(self._energy[K.E_BADINDEX])
-                what = (
-                    "a non-finite value (NaN/Inf)"
-                    if status == K.STATUS_NONFINITE
-                    else (f"a runaway velocity (> {self.physics.max_speed:g})")
-                )
-                raise SimulationDiverged(
-                    f"simulation diverged at t = {t0 + k * dt:.6g} s (step {k}, dt = "
-                    f"{dt:g} s): {what} in {self._coordinate_name(index)}"
-                )
-            k += block
         wall = time.perf_counter() - wall
         s = slice(0, n_logged)
+        peaks = self._peak.copy()
+        peaks[:, [1, 3, 5]] += t0
+        touch = np.where(self._touch >= 0.0, self._touch + t0, np.nan)
         return Trajectory.from_simulation(
             self,
             time=log_t[s].copy(),
@@ -838,11 +943,60 @@ class Simulation:
             absorber=log_a[s].copy(),
             energy=log_e[s].copy(),
             footpad_positions=log_p[s].copy(),
+            contact_state=log_cs[s].copy(),
             servo_torque=log_st[s].copy(),
             servo_target=log_sg[s].copy(),
+            contact_peaks=peaks,
+            touchdown_time=touch,
             steps=k,
             wall_time=wall,
             stop_reason=reason,
+            log_rate=1.0 / (log_every * dt),
+        )
+
+    def _compute(self, packed: NDArray[np.float64], a: NDArray[np.float64], advanced: bool) -> int:
+        """Forces, the contacts over the step and the acceleration at the packed state.
+
+        The compiled path in one call (:func:`uavland.aba.compute`); the reference path with
+        ``pin.aba`` for both solves (contact-free, then with the contacts' mean forces).
+        """
+        ints, reals, work = self._ints, self._reals, self._work
+        if self.dynamics == "compiled":
+            return int(compiled_compute(packed, a, ints, reals, work, advanced))
+        nq, nv = self.model.nq, self.model.nv
+        q, v, tau = packed[:nq], packed[nq : nq + nv], packed[nq + nv :]
+        status = int(K.stage_forces(q, v, tau, ints, reals, work, advanced))
+        if status:
+            return status
+        a_free = pin.aba(self.model, self.data, q, v, tau)
+        if self.n_contacts:
+            spatial_accelerations(np.asarray(a_free), ints, reals, work)
+            K.foot_accelerations(ints, reals, work)
+            if K.stage_contacts(ints, reals, work):
+                tau_c, tau_q = np.zeros(nv), np.zeros(nv)
+                K.contact_generalized_forces(ints, reals, work, tau_c, K.W_CF1)
+                a_free = pin.aba(self.model, self.data, q, v, tau + tau_c)
+                # the footpads' position correction, M^-1 J^T c (see uavland.kernel)
+                K.position_correction(ints, reals, work, self.dt * np.asarray(a_free))
+                K.contact_generalized_forces(ints, reals, work, tau_q, K.W_CF2)
+                rest = np.zeros(nv)
+                gravity_only = pin.aba(self.model, self.data, q, rest, rest)
+                dq = pin.aba(self.model, self.data, q, rest, tau_q) - gravity_only
+                work[ints[K.W_DQC] : ints[K.W_DQC] + nv] = dq
+        a[:] = a_free
+        return K.STATUS_OK
+
+    def _diverged(self, status: int, t: float, k: int) -> None:
+        """Raise SimulationDiverged for a failed guard at step k (time t)."""
+        index = int(self._energy[K.E_BADINDEX])
+        what = (
+            "a non-finite value (NaN/Inf)"
+            if status == K.STATUS_NONFINITE
+            else (f"a runaway velocity (> {self.physics.max_speed:g})")
+        )
+        raise SimulationDiverged(
+            f"simulation diverged at t = {t:.6g} s (step {k}, dt = {self.dt:g} s): {what} in "
+            f"{self._coordinate_name(index)}"
         )
 
     @staticmethod

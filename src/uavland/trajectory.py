@@ -28,7 +28,7 @@ from uavland import kernel as K
 from uavland.errors import ParameterError
 
 if TYPE_CHECKING:
-    from uavland.simulation import Simulation
+    from uavland.simulation import Simulation, State
 
 _ARRAYS = (
     "time",
@@ -103,12 +103,16 @@ class Trajectory:
             k: logged[k]
             for k in ("time", "q", "v", "contact", "absorber", "energy", "footpad_positions")
         }
-        for k in ("servo_torque", "servo_target"):  # absent from files of older versions
+        # absent from files of older versions
+        for k in ("servo_torque", "servo_target", "contact_state", "contact_peaks"):
             if k in logged:
                 arrays[k] = logged[k]
+        if "touchdown_time" in logged:
+            arrays["touchdown_time"] = logged["touchdown_time"]
         arrays.update(kinetic_energy=kinetic, potential_energy=potential, com=com)
         meta = {
             "dt_s": sim.dt,
+            "log_rate_hz": float(logged.get("log_rate", float("nan"))),
             "steps": int(logged["steps"]),
             "wall_time_s": float(logged["wall_time"]),
             "stop_reason": logged["stop_reason"],
@@ -141,6 +145,79 @@ class Trajectory:
 
     def __len__(self) -> int:
         return int(self._a["time"].shape[0])
+
+    def __dir__(self) -> list[str]:
+        return sorted(set(super().__dir__()) | set(self._a))
+
+    def state(self, index: int = -1) -> State:
+        """The simulation state of one sample, to continue from (``Simulation.run``).
+
+        It carries the footpads' friction state, so a run may start from it in contact (a
+        resting vehicle, say): its q and v are this simulation's model's (the reduced model
+        when the motors are locked).
+
+        Raises:
+            ParameterError: The file holds no friction state (saved by an older version).
+        """
+        from uavland.simulation import State
+
+        n = len(self)
+        if not -n <= index < n:
+            raise ParameterError("index", f"must be in [{-n}, {n}), got {index}")
+        if "contact_state" not in self._a:
+            raise ParameterError("trajectory", "holds no friction state (an older file)")
+        return State(
+            float(self._a["time"][index]),
+            np.array(self._a["q"][index]),
+            np.array(self._a["v"][index]),
+            np.array(self._a["contact_state"][index]),
+        )
+
+    # ------------------------------------------------------------------ run-level peaks
+    @property
+    def peak_normal_force(self) -> NDArray[np.float64]:
+        """Per footpad, the supremum of its normal law over the run [N].
+
+        Kept by the engine at every sub-step of the contact integration and at the exact
+        touchdown instant (:mod:`uavland.contact_step`), not read off the logged samples: the
+        Kelvin-Voigt law's touchdown jump D delta_dot lasts a fraction of a millisecond.
+        """
+        return _ro(self._a["contact_peaks"][:, 0].copy())
+
+    @property
+    def peak_normal_force_time(self) -> NDArray[np.float64]:
+        """Time of each footpad's :attr:`peak_normal_force` [s]."""
+        return _ro(self._a["contact_peaks"][:, 1].copy())
+
+    @property
+    def peak_applied_normal_force(self) -> NDArray[np.float64]:
+        """Per footpad, the largest mean normal force one step applied (impulse / dt) [N]."""
+        return _ro(self._a["contact_peaks"][:, 2].copy())
+
+    @property
+    def peak_applied_normal_force_time(self) -> NDArray[np.float64]:
+        """Start time of the step of each footpad's :attr:`peak_applied_normal_force` [s]."""
+        return _ro(self._a["contact_peaks"][:, 3].copy())
+
+    @property
+    def peak_penetration(self) -> NDArray[np.float64]:
+        """Per footpad, the largest penetration over the run [m] (kept like the force peaks)."""
+        return _ro(self._a["contact_peaks"][:, 4].copy())
+
+    @property
+    def peak_penetration_time(self) -> NDArray[np.float64]:
+        """Time of each footpad's :attr:`peak_penetration` [s]."""
+        return _ro(self._a["contact_peaks"][:, 5].copy())
+
+    @property
+    def touchdown_times(self) -> NDArray[np.float64]:
+        """Each footpad's first touchdown, located inside its sub-step [s] (NaN: never)."""
+        return _ro(np.array(self._a["touchdown_time"], dtype=float)[:, 0])
+
+    @property
+    def liftoff_times(self) -> NDArray[np.float64]:
+        """Each footpad's last lift-off, located inside its sub-step [s] (NaN: none)."""
+        return _ro(np.array(self._a["touchdown_time"], dtype=float)[:, 1])
 
     # ------------------------------------------------------------------ derived
     @property
@@ -193,20 +270,24 @@ class Trajectory:
         """Normal force per footpad [N], (n, n_footpads): the contact law at the state.
 
         This is K delta^1.5 + D delta_dot (or Hunt-Crossley's), clamped at zero, evaluated at
-        each logged state, the quantity the paper plots. The step applies its damping term
-        implicitly (:attr:`applied_normal_force`), which differs only while the rate changes
-        within a step (at touchdown).
+        each logged state, the quantity the paper plots. Its supremum over the run is
+        :attr:`peak_normal_force` (a sample can miss a touchdown jump that lasts less than the
+        sampling period).
         """
         return _ro(self._a["contact"][:, :, K.C_FN].copy())
 
     @property
     def applied_normal_force(self) -> NDArray[np.float64]:
-        """Normal force per footpad that the integrator applied over the step [N]."""
+        """Mean normal force per footpad over the step that starts at each sample [N].
+
+        The footpad's normal impulse over the step divided by dt: what the step applies to
+        the vehicle (the contact law integrated over the step's sub-steps).
+        """
         return _ro(self._a["contact"][:, :, K.C_FNAPP].copy())
 
     @property
     def friction_force(self) -> NDArray[np.float64]:
-        """Friction force per footpad, world frame [N], (n, n_footpads, 3)."""
+        """Mean friction force per footpad over the step from each sample, world [N], (n, nf, 3)."""
         return _ro(self._a["contact"][:, :, K.C_FTX : K.C_FTZ + 1].copy())
 
     @property

@@ -6,12 +6,15 @@ Modelling facts these tests rely on (see :mod:`uavland.simulation`):
   decelerates its centre as it would a sliding block, and a ball on an incline slides or
   sticks like a block (a real ball would roll);
 * the scheme is semi-implicit Euler on the Lie group (v += dt a, then q = q (+) dt v), first
-  order, with the normal damping and the friction implicit with each footpad's inverse
-  effective mass.
+  order, with each footpad's contact dynamics integrated on sub-steps of the step
+  (uavland.contact_step) and the footpads' positions corrected to where that integration puts
+  them;
+* friction is elasto-plastic: a footpad under a load within mu_s F_n does not move at all.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import site
 import sysconfig
@@ -25,6 +28,7 @@ import pytest
 
 from uavland.absorber import AbsorberParams
 from uavland.actuators import ServoParams
+from uavland.constants import DEFAULT_DT as _DEFAULT_DT
 from uavland.contact import ContactParams, FrictionParams, hertz_impact
 from uavland.errors import (
     InitialPenetrationError,
@@ -41,7 +45,7 @@ from uavland.vehicle.model import Footpad, Vehicle
 
 G = 9.81  # [m/s^2], Physics' default
 BALL_RADIUS = 0.05  # [m], tests/assets/ball.urdf
-DEFAULT_DT = 2e-4  # [s], Simulation's default
+DEFAULT_DT = _DEFAULT_DT  # [s], Simulation's default
 RNG_SEED = 20240613
 
 # ---------------------------------------------------------------------------- tolerances
@@ -62,21 +66,22 @@ STATIC_PENETRATION_REL_TOL = 1e-3
 # Sum of the settled normal forces against m g: the damping term vanishes at rest (|v| <
 # 1e-13 after 0.3 s), so the sum is exact to round-off of ~10 N (0 seen); 1e-9 relative.
 WEIGHT_REL_TOL = 1e-9
-# Sliding distance v0^2 / (2 mu g): 0.5 %, asked. Semi-implicit Euler sums dt v_{n+1}, off by
-# ~v0 dt / 2 relative to the distance, plus the viscous tail below v_eps: 4.0e-4 seen at
-# dt = 1e-4 (the Stribeck hump, acting only below v_m, adds 2.6e-4 over the mu_m distance).
+# Sliding distance v0^2 / (2 mu g): 0.5 %, asked. The pad's elastic pre-slip before the slider
+# moves is mu F_n / k_t = 6e-6 m here, and the last sub-steps of the stop add the rest.
 SLIDING_REL_TOL = 5e-3
-# Acceleration down an incline beyond the stick angle, g (sin a - mu_m cos a): 1 %, asked; the
-# implicit friction's factor 1 / (1 + dt mu F_n g_t / |v|) shifts it by 3.0e-3 (40 deg) and
-# 1.2e-3 (45 deg) at dt = 2e-4 above 0.5 m/s.
-INCLINE_ACCELERATION_REL_TOL = 1e-2
-# A ball at rest on an incline creeps at the steady state of the regularised friction; the
-# first millisecond of settling into the contact adds at most this drift [m] (0 seen at 10 and
-# 20 deg, 2.2e-6 m at 30 deg, 5e-5 s steps).
-INCLINE_SETTLE_ALLOWANCE_M = 1e-5
-# Creep speed against the steady state of the discrete implicit friction law: the measured
-# slope of a straight line, 1e-10 relative seen; 1e-6 allows for the fit's window.
-CREEP_REL_TOL = 1e-6
+# A sliding footpad is stopped below this speed [m/s]: the issue's stiction bound, 1 um/s.
+STOPPED_MPS = 1e-6
+# Acceleration down an incline beyond the stick angle, g (sin a - mu_m cos a), and without
+# friction g sin a: 0.5 %, asked (the friction is the slider's Stribeck force at the sliding
+# speed; 1e-5 seen).
+INCLINE_ACCELERATION_REL_TOL = 5e-3
+# A footpad at rest on an incline within its friction cone: no motion, below 1 um/s, asked;
+# from a resting state (the pad's spring already holding the pull) its speed is at round-off.
+AT_REST_MPS = 1e-6
+# The paper's UAV at rest for 5 s from a settled state: footpads move less than 5 um and the
+# base height changes less than 1 um between 2 s and 5 s (asked).
+REST_FOOTPAD_M = 5e-6
+REST_HEIGHT_M = 1e-6
 # Free flight of a rigid vehicle: the exact discrete solution, 1e-9 m asked; the positions are
 # sums of up to 1000 terms of O(1e-4 m), round-off ~1e-14 m (7e-15 seen).
 FREE_FLIGHT_TOL_M = 1e-9
@@ -87,20 +92,35 @@ FREE_FLIGHT_TOL_M = 1e-9
 # halving with dt (ratios 2.000 and 2.000). The bound is 3x that; the halving is asserted too.
 MOMENTUM_REL_TOL = 2e-4
 MOMENTUM_ORDER_RANGE = (1.6, 2.4)  # drift(dt) / drift(dt / 2) of a first-order drift
-# Energy of an undamped bouncing ball, sampled at the apex of each flight (where the scheme's
-# bounded O(dt) energy oscillation vanishes with the velocity): 1e-4 relative over ten
-# bounces, asked (9e-7 seen at dt = 5e-5). Pointwise the mechanical energy oscillates by
-# (dt / 2) F v, the first-order term of semi-implicit Euler's shadow energy (3.5e-3 seen in
-# contact); E + (dt / 2) F v is conserved to O(dt^2) (1.7e-5 seen): also bounded by 1e-4.
-ENERGY_REL_TOL = 1e-4
-# "Never grows": consecutive 1 kHz samples of an energy of ~130 J, round-off ~1e-13 J; the
-# largest step seen is a decrease (-6e-7 J locked, -1.2e-5 J with servos).
-ENERGY_ROUNDOFF_J = 1e-9
+# Undamped bouncing ball. The contact phase is integrated on sub-steps and conserves energy to
+# ~1e-6 of it; the flights are semi-implicit Euler, whose conserved (shadow) energy is
+# E - (dt / 2) m g v_z. Entering a contact at v_z = -v and leaving it at +v therefore costs
+# the apex energy dt m g v per bounce: a first-order error of the flight, 2 g dt / v of the
+# bounce's energy (1e-3 at dt = 5e-5 and 1 m/s). Seen: loss / (dt m g v) = 0.990-0.999 over
+# ten bounces at dt = 1e-4, 5e-5 and 2.5e-5 (the rest is the contact's own error, which
+# does not scale with dt); asked within 2 %.
+BOUNCE_LOSS_REL_TOL = 2e-2
+# In a flight the shadow energy is constant to round-off of ~1e-15 J; 1e-12 relative.
+SHADOW_REL_TOL = 1e-12
+# "Never grows": the energy of the paper's vehicle (~130 J) minus the servos' work, sampled
+# at every step of a damped landing, may rise only by what semi-implicit Euler's energy
+# oscillation, (dt / 2) F v, lends and takes back where the velocity reverses: 1.7e-5 J seen
+# (locked motors, at 0.122 s, 1.3e-7 of it) and 2e-9 J (servos) at dt = 1e-4; below 1e-11 J
+# at dt / 2. Bound 1e-6 of the energy: ten times what is seen, and far below any energy a
+# wrongly booked contact or friction step would create (a slider moving back against its
+# spring gave 0.8 J in one step).
+ENERGY_RISE_REL_TOL = 1e-6
+# Each step's dissipation is a loss, up to the one-step lag of the absorbers' booking (their
+# damping force at the step's start times the stroke rate at its end, the work the scheme
+# really does): where an unloaded absorber's rate reverses within a step the product is
+# negative, -2.8e-5 J seen once (servos, in the rebound's flight at 0.081 s, dt = 1e-4). The
+# same bound as above.
 # energy_balance_error of the paper's vehicle dropped 2 cm at 1 m/s onto flat ground, 0.6 s at
-# dt = 2e-4, relative to the initial mechanical energy (132.5 J): 2.4e-3 (servos) and
-# 2.9e-3 (locked) seen, 1.6 % and 1.7 % of the 20-23 J dissipated. It is the integrator's
-# first-order energy error (the dissipation is accumulated as dt F_d(n) v(n+1), one step apart
-# from the forces that acted) and shrinks with dt (1.4e-3 and 1.2e-3 at dt / 2). Bound: 5e-3.
+# the default dt = 1e-4, relative to the initial mechanical energy (132.5 J): 9.9e-4 (servos)
+# and 1.2e-3 (locked) seen, 0.8 % and 0.7 % of the 16-23 J dissipated. It is the integrator's
+# first-order energy error (the flights' and the absorbers' semi-implicit Euler; the contacts'
+# sub-steps are second order) and shrinks with dt (5.5e-4 and 6.5e-4 at dt / 2, 3.2e-4 and
+# 3.7e-4 at dt / 4: python benchmarks/bench_dt.py). Bound: 5e-3.
 ENERGY_BALANCE_REL_TOL = 5e-3
 # Observed order of convergence in dt, asked; the error of a first-order scheme.
 ORDER_RANGE = (0.8, 1.3)
@@ -116,7 +136,7 @@ CHATTER_FRACTION_MAX = 0.1
 FORCE_ROUNDOFF_N = 1e-6
 
 NO_HUMP = FrictionParams(mu_s=0.6, mu_m=0.6)
-STRIBECK = FrictionParams(mu_s=0.8, mu_m=0.6, v_m=0.1, v_eps=1e-3)
+STRIBECK = FrictionParams(mu_s=0.8, mu_m=0.6, v_m=0.1)
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -184,6 +204,103 @@ def test_hertz_impact(ball: Vehicle, stiffness: float, speed: float) -> None:
     assert traj.contact_active[:, 0].sum() == inside.size  # the flag agrees with the depth
 
 
+# At the default step the contact of a 1 kg sphere (K = 2e7, 1.5 m/s) lasts 3.5 ms, 35 steps;
+# its sub-steps and the touchdown located inside the step give the closed forms to 1e-3
+# whatever the touchdown's phase within the step (seen: peak force <= 9.7e-4 at dt = 2e-4,
+# smaller at 1e-4; the kernel keeps the peaks and the touchdown and lift-off times).
+TOUCHDOWN_PHASES = [0.0, 0.25, 0.5, 0.75]
+
+
+def _sphere(mass: float, radius: float = BALL_RADIUS) -> Vehicle:
+    """A free sphere of the given mass with one contact sphere of its radius."""
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
+    model.appendBodyToJoint(joint, pin.Inertia.FromSphere(mass, radius), pin.SE3.Identity())
+    frame = model.addFrame(pin.Frame("pad", joint, 0, pin.SE3.Identity(), pin.OP_FRAME))
+    return Vehicle(model, name="sphere", footpads=[Footpad("pad", int(frame), radius, 1)])
+
+
+def _impact(
+    vehicle: Vehicle, contact: ContactParams, speed: float, phase: float, duration: float
+) -> Trajectory:
+    """The sphere arriving at `speed`, touching down `phase` of a default step into a step."""
+    physics = Physics(gravity=0.0, contact=contact, friction=FrictionParams(mu_s=0.0, mu_m=0.0))
+    sim = _quiet_sim(vehicle, Flat(), physics, DEFAULT_DT)
+    gap = (1.0 + phase) * speed * DEFAULT_DT  # touchdown in the second step, at `phase`
+    state = _ball_state(BALL_RADIUS + gap, (0.0, 0.0, -speed, 0.0, 0.0, 0.0))
+    return sim.run(state, duration, log_rate=1.0 / DEFAULT_DT)
+
+
+@pytest.mark.parametrize("phase", TOUCHDOWN_PHASES)
+def test_hertz_impact_at_the_default_step(phase: float) -> None:
+    mass, speed, stiffness = 1.0, 1.5, 2.0e7
+    ref = hertz_impact(mass, speed, stiffness)
+    duration = HERTZ_DURATION_COEFFICIENT * (mass**2 / (stiffness**2 * speed)) ** 0.2
+    assert duration / DEFAULT_DT < 40  # few steps a contact: the sub-steps do the work
+    traj = _impact(
+        _sphere(mass), ContactParams(stiffness=stiffness, damping=0.0), speed, phase, 3 * duration
+    )
+    touchdown, liftoff = traj.touchdown_times[0], traj.liftoff_times[0]
+    assert touchdown == pytest.approx((1.0 + phase) * DEFAULT_DT, rel=1e-9)
+    assert traj.peak_normal_force[0] == pytest.approx(ref["peak_force"], rel=HERTZ_REL_TOL)
+    assert traj.peak_penetration[0] == pytest.approx(ref["peak_penetration"], rel=HERTZ_REL_TOL)
+    assert liftoff - touchdown == pytest.approx(duration, rel=HERTZ_REL_TOL)
+    assert traj.base_linear_velocity[-1, 2] / speed == pytest.approx(1.0, abs=HERTZ_REL_TOL)
+
+
+def _kelvin_voigt_impact(mass: float, stiffness: float, damping: float, speed: float) -> dict:
+    """The same impact by scipy's Radau (rtol 1e-10): restitution and peak force."""
+    from scipy.integrate import solve_ivp
+
+    def law(depth: float, rate: float) -> float:
+        return max(stiffness * max(depth, 0.0) ** 1.5 + damping * rate, 0.0)
+
+    def rhs(_t: float, y: np.ndarray) -> list[float]:
+        return [y[1], -law(y[0], y[1]) / mass]  # depth and its rate
+
+    def released(_t: float, y: np.ndarray) -> float:  # the law reaches 0 while rebounding
+        return stiffness * max(y[0], 0.0) ** 1.5 + damping * y[1] if y[1] < 0.0 else 1.0
+
+    released.terminal = True  # type: ignore[attr-defined]
+    sol = solve_ivp(
+        rhs,
+        (0.0, 0.1),
+        [0.0, speed],
+        method="Radau",
+        rtol=1e-10,
+        atol=1e-14,
+        events=released,
+        dense_output=True,
+    )
+    t = np.linspace(0.0, sol.t[-1], 20001)
+    depth, rate = sol.sol(t)
+    forces = [law(d, r) for d, r in zip(depth, rate, strict=True)]
+    return {"restitution": -sol.y[1, -1] / speed, "peak_force": max(forces)}
+
+
+# Kelvin-Voigt impact with the paper's K and D at 1.5 m/s, gravity off, against Radau: the
+# restitution to 0.01 absolute and the peak force to 1 %, asked, for any touchdown phase.
+# A 0.1 kg sphere is overdamped (D / m = 1.8e4 /s): its contact lasts ~0.1 ms, one step, all
+# sub-steps (restitution 0.00555 against Radau's 0.00555); the 2 kg one rebounds (0.18478 and
+# 0.18474 at phases 0 and 0.5 against 0.18443, converging at second order: 0.18451 at dt / 2).
+# The peak is the jump D v at touchdown, 2643.00 N, kept by the kernel at the crossing.
+KV_RESTITUTION_ABS_TOL = 0.01
+KV_PEAK_REL_TOL = 0.01
+
+
+@pytest.mark.parametrize("mass", [0.1, 2.0])
+@pytest.mark.parametrize("phase", TOUCHDOWN_PHASES)
+def test_damped_impact_matches_radau(mass: float, phase: float) -> None:
+    contact = Physics.paper().contact
+    speed = 1.5
+    ref = _kelvin_voigt_impact(mass, contact.stiffness, contact.damping, speed)
+    traj = _impact(_sphere(mass), contact, speed, phase, 0.02)
+    rebound = traj.base_linear_velocity[-1, 2] / speed
+    assert rebound == pytest.approx(ref["restitution"], abs=KV_RESTITUTION_ABS_TOL)
+    assert traj.peak_normal_force[0] == pytest.approx(ref["peak_force"], rel=KV_PEAK_REL_TOL)
+    assert 0.0 < ref["restitution"] < 1.0  # a real rebound, not a stop
+
+
 # ---------------------------------------------------------------------------- static
 @pytest.mark.parametrize("fixture", ["ball", "box4"])
 def test_static_penetration_and_weight(request: pytest.FixtureRequest, fixture: str) -> None:
@@ -209,7 +326,7 @@ def _slide(ball: Vehicle, friction: FrictionParams, speed: float, heading_deg: f
     duration = 1.3 * speed / (friction.mu_m * G)
     traj = sim.run(state, duration, log_rate=100.0)
     final = traj.base_linear_velocity[-1]
-    assert np.linalg.norm(final) < friction.v_eps  # stopped
+    assert np.linalg.norm(final) < STOPPED_MPS  # stopped
     assert np.all(traj.v[:, 3:] == 0.0)  # friction acts at the centre: the ball never spins
     moved = traj.base_position[-1, :2] - traj.base_position[0, :2]
     # straight along the initial heading
@@ -233,73 +350,78 @@ def test_sliding_distance_with_stribeck_hump(ball: Vehicle) -> None:
 
 
 # ---------------------------------------------------------------------------- incline
-def _incline(ball: Vehicle, angle_deg: float, dt: float, duration: float) -> tuple:
-    """Ball released at rest, touching Slope(angle_deg) (rising towards +y).
-
-    Returns (time, downhill displacement along the slope, downhill speed).
-    """
+def _incline(
+    ball: Vehicle, angle_deg: float, friction: FrictionParams, duration: float
+) -> Trajectory:
+    """Ball released at rest, touching Slope(angle_deg) (rising towards +y), default step."""
     a = math.radians(angle_deg)
-    sim = _quiet_sim(ball, Slope(angle_deg=angle_deg), Physics(friction=STRIBECK), dt)
+    sim = _quiet_sim(ball, Slope(angle_deg=angle_deg), Physics(friction=friction), DEFAULT_DT)
     traj = sim.run(_ball_state(BALL_RADIUS / math.cos(a)), duration, log_rate=1000.0)
     assert np.all(traj.v[:, 3:] == 0.0)  # no rolling: the contact force acts at the centre
-    downhill = np.array([0.0, -math.cos(a), -math.sin(a)])
-    s = (traj.base_position - traj.base_position[0]) @ downhill
-    return traj.time, s, traj.base_linear_velocity @ downhill
+    return traj
 
 
-def _creep_speed(angle_deg: float, dt: float, mass: float = 1.0) -> float:
-    """Steady slip speed of the discrete implicit friction under the slope's pull.
-
-    In the viscous band the kernel's friction is the exact backward Euler of F = -c0 v with
-    c0 = F_n (mu_s / v_eps - k1), and its predictor carries the slope's steady pull, so the
-    steady creep is the continuous one, v = pull / c0, whatever dt (the argument is kept to
-    show that).
-    """
-    del dt
+def _downhill(angle_deg: float) -> np.ndarray:
     a = math.radians(angle_deg)
-    fn, pull = mass * G * math.cos(a), mass * G * math.sin(a)
-    c0 = fn * (STRIBECK.mu_s / STRIBECK.v_eps - STRIBECK.k1)
-    creep = pull / c0
-    assert creep < STRIBECK.v_eps  # the viscous band, where this formula holds
-    return creep
-
-
-@pytest.mark.parametrize("angle_deg", [10.0, 20.0])
-def test_incline_below_stick_angle_holds(ball: Vehicle, angle_deg: float) -> None:
-    # tan a < mu_s: the regularised friction lets the ball creep below v_eps. The creep speed
-    # grows with dt (see test_creep_speed_is_the_discrete_steady_state), so this runs at a
-    # fine step; the default step is checked below.
-    assert math.tan(math.radians(angle_deg)) < STRIBECK.mu_s
-    t, s, _ = _incline(ball, angle_deg, 5e-5, 0.5)
-    assert np.all(s <= STRIBECK.v_eps * t + INCLINE_SETTLE_ALLOWANCE_M)
-
-
-def test_incline_below_stick_angle_holds_at_the_default_step(ball: Vehicle) -> None:
-    t, s, _ = _incline(ball, 30.0, DEFAULT_DT, 0.5)
-    assert np.all(s <= STRIBECK.v_eps * t + INCLINE_SETTLE_ALLOWANCE_M)
+    return np.array([0.0, -math.cos(a), -math.sin(a)])
 
 
 @pytest.mark.parametrize("angle_deg", [10.0, 20.0, 30.0])
-@pytest.mark.parametrize("dt", [DEFAULT_DT, 5e-5])
-def test_creep_speed_is_the_discrete_steady_state(
-    ball: Vehicle, angle_deg: float, dt: float
-) -> None:
-    t, s, _ = _incline(ball, angle_deg, dt, 0.3)
-    late = t > 0.1  # the settling transient is over within ~10 ms
-    slope = np.polyfit(t[late], s[late], 1)[0]
-    assert slope == pytest.approx(_creep_speed(angle_deg, dt), rel=CREEP_REL_TOL)
-
-
-@pytest.mark.parametrize("angle_deg", [40.0, 45.0])
-def test_incline_above_stick_angle_slides(ball: Vehicle, angle_deg: float) -> None:
+def test_incline_within_the_friction_cone_holds(ball: Vehicle, angle_deg: float) -> None:
+    # tan a < mu_s: the pad's spring holds the pull. Settled into the contact (0.2 s), the
+    # ball then stays put for 2 s: no creep at all.
+    assert math.tan(math.radians(angle_deg)) < STRIBECK.mu_s
     a = math.radians(angle_deg)
-    assert math.tan(a) > STRIBECK.mu_s
-    t, _, speed = _incline(ball, angle_deg, DEFAULT_DT, 0.6)
+    sim = _quiet_sim(ball, Slope(angle_deg=angle_deg), Physics(friction=STRIBECK), DEFAULT_DT)
+    settled = sim.run(_ball_state(BALL_RADIUS / math.cos(a)), 0.2)
+    assert np.all(settled.contact[-1, :, -1] == 0.0)  # sticking
+    traj = sim.run(settled.state(-1), 2.0, log_rate=100.0)
+    speed = np.linalg.norm(traj.base_linear_velocity, axis=1)
+    assert np.max(speed) < AT_REST_MPS
+    moved = np.abs((traj.base_position - traj.base_position[0]) @ _downhill(angle_deg))
+    assert np.max(moved) < AT_REST_MPS * traj.time[-1]
+    # what holds it is friction within the cone: |F_t| = m g sin a < mu_s F_n
+    ft = np.linalg.norm(traj.friction_force[-1, 0])
+    assert ft == pytest.approx(ball.total_mass * G * math.sin(a), rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("angle_deg", "friction"),
+    [
+        pytest.param(40.0, STRIBECK, id="40-deg-stribeck"),
+        pytest.param(45.0, STRIBECK, id="45-deg-stribeck"),
+        pytest.param(10.0, FrictionParams(mu_s=0.15, mu_m=0.1), id="10-deg-mu-below-tan"),
+        pytest.param(10.0, FrictionParams(mu_s=0.0, mu_m=0.0), id="10-deg-frictionless"),
+    ],
+)
+def test_incline_beyond_the_cone_slides_at_the_kinetic_friction(
+    ball: Vehicle, angle_deg: float, friction: FrictionParams
+) -> None:
+    a = math.radians(angle_deg)
+    assert math.tan(a) > friction.mu_s
+    expected = G * (math.sin(a) - friction.mu_m * math.cos(a))
+    traj = _incline(ball, angle_deg, friction, max(0.6, 1.2 / expected))  # to over 0.6 m/s
+    speed = traj.base_linear_velocity @ _downhill(angle_deg)
     fast = speed > 0.5  # well beyond v_m: mu = mu_m
     assert fast.sum() > 100
-    acceleration = np.polyfit(t[fast], speed[fast], 1)[0]
-    expected = G * (math.sin(a) - STRIBECK.mu_m * math.cos(a))
+    acceleration = np.polyfit(traj.time[fast], speed[fast], 1)[0]
     assert acceleration == pytest.approx(expected, rel=INCLINE_ACCELERATION_REL_TOL)
+
+
+def test_the_paper_uav_at_rest_does_not_move(paper_vehicle: Vehicle) -> None:
+    q, targets = _touchdown(paper_vehicle)
+    sim = Simulation(paper_vehicle, Flat(), Physics.paper(), targets=targets)
+    q[2] += 0.002  # [m]: let it settle onto its footpads first
+    settled = sim.run((q, np.zeros(paper_vehicle.nv)), 1.0)
+    traj = sim.run(settled.state(-1), 5.0, log_rate=100.0)
+    feet = traj.footpad_positions
+    assert np.max(np.linalg.norm(feet - feet[0], axis=2)) < REST_FOOTPAD_M
+    height = traj.base_position[:, 2]
+    later = traj.time >= traj.time[0] + 2.0
+    assert np.ptp(height[later]) < REST_HEIGHT_M
+    # continuing from a stored state: the rest state needs no settling, and the steady figures
+    # do not depend on how long the run is
+    assert np.ptp(height) < REST_HEIGHT_M
 
 
 # ---------------------------------------------------------------------------- free flight
@@ -385,44 +507,52 @@ def test_momentum_is_conserved_in_flight(paper_vehicle: Vehicle) -> None:
 
 
 # ---------------------------------------------------------------------------- energy
-@pytest.fixture(scope="module")
-def undamped_bounces(ball: Vehicle) -> tuple[Trajectory, float]:
-    """Ten bounces of the ball dropped from 5 cm, no damping, dt = 5e-5 (256 steps/contact)."""
-    dt, drop = 5e-5, 0.05  # [s], [m]
+def _undamped_bounces(ball: Vehicle, dt: float) -> Trajectory:
+    """Ten bounces of the ball dropped from 5 cm, no damping (hundreds of steps a contact)."""
+    drop = 0.05  # [m]
     stiffness = 1.0e6  # [N/m^1.5]: soft, so each contact spans hundreds of steps
     physics = Physics(contact=ContactParams(stiffness=stiffness, damping=0.0))
     sim = _quiet_sim(ball, Flat(), physics, dt)
     impact = math.sqrt(2 * G * drop)
     period = 2 * impact / G + hertz_impact(ball.total_mass, impact, stiffness)["duration"]
-    traj = sim.run(_ball_state(BALL_RADIUS + drop), 10.5 * period, log_rate=1.0 / dt)
-    return traj, dt
+    return sim.run(_ball_state(BALL_RADIUS + drop), 10.5 * period, log_rate=1.0 / dt)
 
 
-def test_undamped_bounces_keep_their_energy(undamped_bounces: tuple[Trajectory, float]) -> None:
-    traj, dt = undamped_bounces
+@pytest.mark.parametrize("dt", [DEFAULT_DT, DEFAULT_DT / 2])
+def test_undamped_bounces_lose_only_the_flights_first_order_energy(
+    ball: Vehicle, dt: float
+) -> None:
+    traj = _undamped_bounces(ball, dt)
+    mass = ball.total_mass
     energy = traj.total_energy
-    e0 = energy[0]
     vz = traj.v[:, 2]
     apex = np.nonzero((vz[:-1] > 0.0) & (vz[1:] <= 0.0))[0]
     assert apex.size >= 10  # ten bounces
-    assert np.max(np.abs(energy[apex] - e0)) <= ENERGY_REL_TOL * e0
-    # pointwise: the shadow energy of semi-implicit Euler, E + (dt / 2) F . v, F the net force
-    net_force = traj.normal_force[:, 0] - traj.meta["total_mass_kg"] * G
-    shadow = energy + 0.5 * dt * net_force * vz
-    assert np.max(np.abs(shadow - shadow[0])) <= ENERGY_REL_TOL * e0
+    apex_energy = np.concatenate([[energy[0]], energy[apex]])
+    # each bounce: dt m g v, v the impact speed from the apex before it
+    impact = np.sqrt(2.0 * (apex_energy[:-1] - mass * G * BALL_RADIUS) / mass)
+    loss = -np.diff(apex_energy)
+    np.testing.assert_allclose(loss, dt * mass * G * impact, rtol=BOUNCE_LOSS_REL_TOL)
+    # in each flight the shadow energy E - (dt / 2) m g v_z is constant
+    flight = traj.normal_force[:, 0] == 0.0
+    shadow = energy - 0.5 * dt * mass * G * vz
+    starts = np.nonzero(flight[1:] & ~flight[:-1])[0] + 2  # a step inside each later flight
+    for a in starts:
+        b = a
+        while b + 1 < flight.size and flight[b + 1]:
+            b += 1
+        segment = shadow[a : b + 1]
+        assert np.ptp(segment) <= SHADOW_REL_TOL * energy[0]
     # no dissipation is booked
-    assert np.max(np.abs(traj.dissipated_energy)) <= 1e-12 * e0
-
-
-# Semi-implicit Euler's mechanical energy is not constant inside a contact: it swings by about
-# (dt / 2) F v (3.5e-3 relative at dt = 5e-5), which is no drift; the apex energies and the
-# first-order shadow energy above are the conserved quantities, so those are what is tested.
+    assert np.all(traj.dissipated_energy == 0.0)
 
 
 SERVO_MODES = [pytest.param("servo", id="servos"), pytest.param("locked", id="locked")]
 
 
-def _paper_drop(vehicle: Vehicle, mode: str, dt: float) -> Trajectory:
+def _paper_drop(
+    vehicle: Vehicle, mode: str, dt: float, log_rate: float | None = None
+) -> Trajectory:
     """The paper's vehicle dropped from 2 cm at 1 m/s onto flat ground, damping on, 0.6 s."""
     q, targets = _touchdown(vehicle)
     q[2] += 0.02
@@ -432,18 +562,19 @@ def _paper_drop(vehicle: Vehicle, mode: str, dt: float) -> Trajectory:
     with warnings.catch_warnings():
         warnings.simplefilter("error", StableStepWarning)
         sim = Simulation(vehicle, Flat(), physics, dt=dt, targets=targets)
-    return sim.run((q, v), 0.6, log_rate=1000.0)
+    return sim.run((q, v), 0.6, log_rate=log_rate)
 
 
 @pytest.mark.parametrize("mode", SERVO_MODES)
 def test_damped_landing_never_gains_energy(paper_vehicle: Vehicle, mode: str) -> None:
-    traj = _paper_drop(paper_vehicle, mode, DEFAULT_DT)
+    traj = _paper_drop(paper_vehicle, mode, DEFAULT_DT, log_rate=1.0 / DEFAULT_DT)
     assert traj.dissipated_energy[-1] > 10.0  # [J]: the landing really dissipates
+    # every step's dissipation is a loss
+    assert np.min(np.diff(traj.dissipated_energy)) >= -ENERGY_RISE_REL_TOL * traj.total_energy[0]
     # The servos are PD springs whose stored energy is not in total_energy: with them, the
-    # mechanical energy minus the servos' work is what may not grow (the mechanical energy
-    # alone rises by up to 1e-3 J between samples while the servo springs give energy back).
+    # mechanical energy minus the servos' work is what may not grow.
     budget = traj.total_energy - traj.servo_work
-    assert np.max(np.diff(budget)) <= ENERGY_ROUNDOFF_J
+    assert np.max(np.diff(budget)) <= ENERGY_RISE_REL_TOL * budget[0]
     if mode == "locked":
         assert np.all(traj.servo_work == 0.0)
 
@@ -476,13 +607,15 @@ def _ball_position(
 CONVERGENCE = [
     # free fall far above the ground: compared with the exact continuous solution
     pytest.param("free-fall", id="free-fall"),
-    # a bounce (5 cm drop, sliding at 0.3 m/s), position after the rebound at 0.16 s; the
-    # contact laws are chosen without a force jump at touchdown: with Kelvin-Voigt damping
-    # the force jumps by D v at touchdown, and where touchdown falls within a step makes the
-    # error constant erratic (orders 0.6 and 2.2 seen), not the order
+    # a bounce (5 cm drop, sliding at 2 m/s, fast enough to slide through the whole contact),
+    # position after the rebound at 0.16 s
     pytest.param("hertz-undamped", id="hertz-undamped-bounce"),
     pytest.param("hunt-crossley", id="hunt-crossley-bounce"),
 ]
+BOUNCE_CONTACTS = {
+    "hertz-undamped": ContactParams(stiffness=1.0e6, damping=0.0),
+    "hunt-crossley": ContactParams(stiffness=1.0e6, law="hunt-crossley", hc_damping=0.5),
+}
 
 
 @pytest.mark.parametrize("scenario", CONVERGENCE)
@@ -494,17 +627,31 @@ def test_first_order_convergence_in_dt(ball: Vehicle, scenario: str) -> None:
         run = _ball_position(ball, Physics(), z0, 0.0, duration)
         reference = np.array([0.0, 0.0, z0 - 0.5 * G * duration**2])
     else:
-        contact = (
-            ContactParams(stiffness=1.0e6, damping=0.0)
-            if scenario == "hertz-undamped"
-            else ContactParams(stiffness=1.0e6, law="hunt-crossley", hc_damping=0.5)
-        )
-        run = _ball_position(ball, Physics(contact=contact), BALL_RADIUS + 0.05, 0.3, duration)
+        physics = Physics(contact=BOUNCE_CONTACTS[scenario])
+        run = _ball_position(ball, physics, BALL_RADIUS + 0.05, 2.0, duration)
         reference = run(dts[0] / 64)
     errors = np.array([np.linalg.norm(run(dt) - reference) for dt in dts])
     orders = np.log2(errors[:-1] / errors[1:])
     lo, hi = ORDER_RANGE
     assert np.all((orders > lo) & (orders < hi)), f"errors {errors}, orders {orders}"
+
+
+# A bounce whose friction sticks (sliding at 0.3 m/s, stopped within the contact): where the
+# stick-slip transitions fall within a step makes the error constant erratic (x errors of
+# +4.4e-6 m at dt = 1e-4 and +1.25e-5 m at 5e-5 against -3.1e-5 and -1.5e-5 without the
+# transition: two first-order terms of opposite sign), so the order is not asserted; the
+# errors are: below 3e-5 m (0.1 % of the 3 cm travelled) at the default step and its half,
+# against dt / 32.
+STICKING_BOUNCE_TOL_M = 3e-5
+
+
+@pytest.mark.parametrize("scenario", ["hertz-undamped", "hunt-crossley"])
+def test_a_sticking_bounce_converges(ball: Vehicle, scenario: str) -> None:
+    physics = Physics(contact=BOUNCE_CONTACTS[scenario])
+    run = _ball_position(ball, physics, BALL_RADIUS + 0.05, 0.3, 0.16)
+    reference = run(DEFAULT_DT / 32)
+    for dt in (DEFAULT_DT, DEFAULT_DT / 2):
+        assert np.linalg.norm(run(dt) - reference) < STICKING_BOUNCE_TOL_M
 
 
 # ---------------------------------------------------------------------------- quadruped
@@ -679,24 +826,45 @@ def test_stop_callbacks_cannot_change_the_state(paper_sim: tuple[Simulation, np.
     np.testing.assert_array_equal(meddled.q, plain.q)
 
 
-def test_stiff_contact_warns_then_diverges(paper_vehicle: Vehicle) -> None:
+def test_a_contact_beyond_the_sub_steps_warns(paper_vehicle: Vehicle) -> None:
+    _, targets = _touchdown(paper_vehicle)
+    base = Physics().contact.stiffness
+    # 1e4 times the default stiffness: the sub-steps still resolve it, no warning
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StableStepWarning)
+        Simulation(
+            paper_vehicle,
+            Flat(),
+            Physics(contact=ContactParams(stiffness=base * 1e4)),
+            targets=targets,
+        )
+    # 1e6 times: MAX_SUBSTEPS sub-steps would not, and the warning names the cause
+    stiff = Physics(contact=ContactParams(stiffness=base * 1e6))
+    with pytest.warns(StableStepWarning, match=r"\(contact \(sub-steps\)\)") as record:
+        Simulation(paper_vehicle, Flat(), stiff, targets=targets)
+    assert f"dt = {DEFAULT_DT:g} s exceeds" in str(record[0].message)
+
+
+def test_a_stiff_absorber_stop_warns_then_diverges(paper_vehicle: Vehicle) -> None:
     q, targets = _touchdown(paper_vehicle)
     q[2] += 0.01
-    stiff = Physics(contact=ContactParams(stiffness=Physics().contact.stiffness * 1e6))
-    with pytest.warns(StableStepWarning, match="contact stiffness") as record:
+    base = Physics().absorber
+    stiff = Physics(absorber=dataclasses.replace(base, stop_stiffness=base.stop_stiffness * 1e4))
+    with pytest.warns(StableStepWarning, match="absorber end stop") as record:
         sim = Simulation(paper_vehicle, Flat(), stiff, targets=targets)
     assert f"dt = {DEFAULT_DT:g} s exceeds" in str(record[0].message)
     v = np.zeros(paper_vehicle.nv)
     v[2] = -1.0
-    with pytest.raises(SimulationDiverged, match="runaway velocity|non-finite|tunnelled") as info:
+    with pytest.raises(SimulationDiverged, match="runaway velocity|non-finite") as info:
         sim.run((q, v), 0.2)
-    assert "diverged" in str(info.value) or "tunnelled" in str(info.value)
+    assert "diverged" in str(info.value)
 
 
 def test_ten_times_the_step_warns(paper_vehicle: Vehicle) -> None:
     _, targets = _touchdown(paper_vehicle)
-    with pytest.warns(StableStepWarning, match=r"dt = 0\.002 s exceeds the estimated stable step"):
-        Simulation(paper_vehicle, Flat(), Physics(), dt=10 * DEFAULT_DT, targets=targets)
+    coarse = 10 * DEFAULT_DT
+    with pytest.warns(StableStepWarning, match=rf"dt = {coarse:g} s exceeds the estimated stable"):
+        Simulation(paper_vehicle, Flat(), Physics(), dt=coarse, targets=targets)
     with warnings.catch_warnings():
         warnings.simplefilter("error", StableStepWarning)
         Simulation(paper_vehicle, Flat(), Physics(), dt=DEFAULT_DT, targets=targets)

@@ -61,7 +61,7 @@ def _comparable(results: dict) -> dict:
 def test_same_inputs_give_bit_identical_outcomes_on_every_executor(pool) -> None:
     tasks = [
         LandingTask.create(s, v)
-        for s, v in ((0.0, 0.0), (10.0, 3.16), (10.0, 3.17), (20.0, -1.0), (5.0, 4.0), (25.0, 0.0))
+        for s, v in ((0.0, 0.0), (10.0, 3.01), (10.0, 3.05), (20.0, -1.0), (5.0, 4.0), (25.0, 0.0))
     ]
     reference = _comparable(Runner(InlineExecutor(), progress=Progress(False)).map(tasks))
     with ProcessExecutor(1) as one:

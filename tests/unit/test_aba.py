@@ -9,6 +9,7 @@ rotated joint placements). Then whole runs of both dynamics paths are compared.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +37,12 @@ RNG_SEED = 7
 ABA_REL_TOL = 1e-10
 # Whole runs: the per-step difference above is amplified by the stiff contacts over thousands
 # of steps; 1.5e-11 m/s is seen after a second of landing; 1e-8 bounds it with that margin.
-RUN_TOL = 1e-8
+# Both dynamics paths over a few steps from the same state: the same arithmetic in another
+# order (Pinocchio's ABA against the compiled one, 2e-13 apart), so round-off; 1e-9 (m, rad,
+# m/s, and relative for forces) leaves room for the stiff contact's amplification of it.
+PATH_TOL = 1e-9
+PATH_STATES = 40  # states along the landing
+PATH_STEPS = 3  # steps from each
 
 
 def _cases(name: str, request: pytest.FixtureRequest, assets: Path) -> Simulation:
@@ -89,24 +95,39 @@ def test_compiled_aba_equals_pinocchio(
     ("terrain", "vy"),
     [(Step(step_height=0.05), 0.0), (Slope(angle_deg=10.0), -0.2), (Flat(), 1.5)],
 )
-def test_both_dynamics_paths_give_the_same_landing(
+def test_both_dynamics_paths_take_the_same_steps(
     paper_vehicle: Vehicle, terrain: Step | Slope | Flat, vy: float
 ) -> None:
+    """From states all along a landing, a few steps of each path agree to round-off.
+
+    Whole runs are not compared: a landing takes thousands of discrete decisions (a footpad
+    sticks or slips, a sub-step count), and where round-off (1e-13) flips one, the runs part
+    by the size of that decision's effect (up to 1e-4 seen) and the comparison measures
+    nothing about the paths. From each state, each path takes the same decisions.
+    """
     state, targets = touchdown_state(paper_vehicle, terrain, vz=1.5, vy=vy, start="drop")
-    runs = {}
-    for dynamics in ("compiled", "pinocchio"):
-        sim = Simulation(
+    sims = {
+        dynamics: Simulation(
             paper_vehicle, terrain, Physics.paper(), targets=targets, dynamics=dynamics
         )
-        runs[dynamics] = sim.run(state, 0.6)
-    a, b = runs["compiled"], runs["pinocchio"]
-    assert a.time.shape == b.time.shape
-    assert np.max(np.abs(a.q - b.q)) < RUN_TOL
-    assert np.max(np.abs(a.v - b.v)) < RUN_TOL
-    # the contact forces (up to 2.6 kN) to the same relative bound
-    fa, fb = a.contact[:, :, K.C_FN], b.contact[:, :, K.C_FN]
-    assert np.max(np.abs(fa - fb)) < RUN_TOL * np.max(np.abs(fb))
-    assert np.max(fb) > 1000.0  # a real landing was compared [N]
+        for dynamics in ("compiled", "pinocchio")
+    }
+    landing = sims["compiled"].run(state, 0.6)
+    dt = sims["compiled"].dt
+    worst_q = worst_v = worst_f = 0.0
+    force_scale = 0.0
+    for index in np.linspace(0, len(landing) - 2, PATH_STATES).astype(int):
+        start = landing.state(int(index))
+        a, b = (sims[d].run(start, PATH_STEPS * dt, log_rate=1.0 / dt) for d in sims)
+        assert a.time.shape == b.time.shape
+        worst_q = max(worst_q, float(np.max(np.abs(a.q - b.q))))
+        worst_v = max(worst_v, float(np.max(np.abs(a.v - b.v))))
+        fa, fb = a.contact[:, :, K.C_FNAPP], b.contact[:, :, K.C_FNAPP]
+        worst_f = max(worst_f, float(np.max(np.abs(fa - fb))))
+        force_scale = max(force_scale, float(np.max(np.abs(fb))))
+    assert worst_q < PATH_TOL and worst_v < PATH_TOL, (worst_q, worst_v)
+    assert worst_f < PATH_TOL * force_scale, (worst_f, force_scale)
+    assert force_scale > 500.0  # states in contact were compared [N]
 
 
 def test_both_paths_report_a_divergence_alike(paper_vehicle: Vehicle) -> None:
@@ -115,7 +136,8 @@ def test_both_paths_report_a_divergence_alike(paper_vehicle: Vehicle) -> None:
     q[2] += 0.01
     v = np.zeros(paper_vehicle.nv)
     v[2] = -1.0
-    stiff = Physics(contact=Physics().contact.__class__(stiffness=2e13))
+    base = Physics().absorber  # a stop 1e4 times stiffer: the explicit stop diverges
+    stiff = Physics(absorber=dataclasses.replace(base, stop_stiffness=base.stop_stiffness * 1e4))
     messages = []
     for dynamics in ("compiled", "pinocchio"):
         with pytest.warns(Warning):

@@ -8,6 +8,11 @@ import uavland.calibration as cal
 from uavland.physics import Physics
 from uavland.validation import PAPER_FIGURES, Row, format_rst, format_table, report
 
+# The step drop's leg-1 peak against D x 1.5 m/s: the Kelvin-Voigt jump at touchdown is the
+# law's supremum; the touchdown speed differs from 1.5 m/s by the drop's discrete free fall
+# and the other legs' pull (2543.3 N against 2542.5 at D = 1695, dt = 1e-4). 0.5 %.
+PEAK_JUMP_REL_TOL = 5e-3
+
 
 @pytest.mark.parametrize(("threshold", "sign"), [(1.728, 1), (4.121, -1), (0.1, 1)])
 def test_boundary_bisection_finds_a_known_threshold(
@@ -31,12 +36,22 @@ def test_boundary_search_reports_none_when_always_stable(monkeypatch: pytest.Mon
     assert cal.boundary_at_slope(None, 0.0, Physics(), vy_max=2.0) is None
 
 
-def test_root_or_best_brackets_and_falls_back() -> None:
+def test_root_or_keep_brackets_and_keeps_the_start() -> None:
     notes: list[str] = []
-    assert cal._root_or_best(lambda x: x - 2.0, (0.0, 5.0), 1e-9, "x", notes) == pytest.approx(2.0)
+    found = cal._root_or_keep(lambda x: x - 2.0, (0.0, 5.0), 1e-9, "x", notes, 4.0)
+    assert found == pytest.approx(2.0)
     assert notes == []
-    assert cal._root_or_best(lambda x: x + 1.0, (0.0, 5.0), 1e-9, "x", notes) == 0.0
-    assert "no root" in notes[0]
+    # no root: the starting value stays, not the end nearer to the unreachable target
+    assert cal._root_or_keep(lambda x: x + 1.0, (0.0, 5.0), 1e-9, "x", notes, 4.0) == 4.0
+    assert "no root" in notes[0] and "kept the starting value, 4" in notes[0]
+
+
+def test_peak_is_the_kelvin_voigt_jump_at_the_touchdown_speed() -> None:
+    # The law's supremum is D times the touchdown speed (1.5 m/s): the fit of D is exact, and
+    # the figure is the converged one (0.1 % between dt and dt / 2, python benchmarks/bench_dt.py).
+    damping = Physics.paper().contact.damping
+    peak = cal.leg1_step_peak(None, Physics.paper())
+    assert peak == pytest.approx(damping * 1.5, rel=PEAK_JUMP_REL_TOL)
 
 
 def test_peak_grows_with_the_contact_damping() -> None:

@@ -54,8 +54,8 @@ KV = ContactParams(stiffness=2.0e7, damping=1500.0)
 HC = ContactParams(stiffness=2.0e7, hc_damping=1.2, law="hunt-crossley")
 STRIBECK = [
     pytest.param(FrictionParams(), id="default"),
-    pytest.param(FrictionParams(mu_s=1.0, mu_m=0.3, v_m=0.05, v_eps=1e-4), id="steep"),
-    pytest.param(FrictionParams(mu_s=0.5, mu_m=0.45, v_m=0.5, v_eps=1e-2), id="shallow"),
+    pytest.param(FrictionParams(mu_s=1.0, mu_m=0.3, v_m=0.05), id="steep"),
+    pytest.param(FrictionParams(mu_s=0.5, mu_m=0.45, v_m=0.5), id="shallow"),
     pytest.param(FrictionParams(mu_s=0.6, mu_m=0.6), id="no-hump"),
 ]
 
@@ -73,10 +73,9 @@ def _random_contact(offset: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _mu_formula(v: np.ndarray, p: FrictionParams) -> np.ndarray:
-    """The Stribeck law of the module docstring, with uavland's hold beyond v_m."""
+    """The Stribeck law of sliding (the module docstring), with uavland's hold beyond v_m."""
     v = np.abs(v)
-    sgn = np.where(v < p.v_eps, v / p.v_eps, 1.0)
-    mu = p.mu_s * sgn - p.k1 * v + p.k2 * v**3
+    mu = p.mu_s - p.k1 * v + p.k2 * v**3
     return np.where(v >= p.v_m, p.mu_m, np.maximum(mu, 0.0))
 
 
@@ -172,8 +171,8 @@ def test_stribeck_matches_its_formula_and_never_exceeds_mu_s(p: FrictionParams) 
     v = np.concatenate(
         [
             np.linspace(0.0, 2.0 * p.v_m, 2001),
-            r.uniform(0.0, p.v_eps, N_SAMPLES),
-            r.uniform(p.v_eps, p.v_m, N_SAMPLES),
+            r.uniform(0.0, 1e-3 * p.v_m, N_SAMPLES),
+            r.uniform(0.0, p.v_m, N_SAMPLES),
         ]
     )
     v = np.concatenate([v, -v])
@@ -184,17 +183,11 @@ def test_stribeck_matches_its_formula_and_never_exceeds_mu_s(p: FrictionParams) 
 
 
 @pytest.mark.parametrize("p", STRIBECK)
-def test_stribeck_is_regularised_linearly_below_v_eps(p: FrictionParams) -> None:
-    v = rng(7).uniform(0.0, p.v_eps, N_SAMPLES)
-    mu = stribeck_coefficient(v, p)
-    # the regularised sgn: mu + k1 v - k2 v^3 = mu_s v / v_eps
-    np.testing.assert_allclose(mu + p.k1 * v - p.k2 * v**3, p.mu_s * v / p.v_eps, atol=MU_ABS_TOL)
-    assert stribeck_coefficient(0.0, p)[()] == 0.0
-    # continuous at v_eps
-    eps = p.v_eps * 1e-12
-    assert float(stribeck_coefficient(p.v_eps - eps, p)) == pytest.approx(
-        float(stribeck_coefficient(p.v_eps + eps, p)), abs=1e-9
-    )
+def test_stribeck_starts_at_the_static_coefficient(p: FrictionParams) -> None:
+    # no regularisation: sliding from rest meets mu_s (sticking is the pad's spring's job)
+    assert stribeck_coefficient(0.0, p)[()] == p.mu_s
+    v = 10.0 ** rng(7).uniform(-9.0, -6.0, N_SAMPLES)
+    np.testing.assert_allclose(stribeck_coefficient(v, p), p.mu_s - p.k1 * v, atol=1e-15)
 
 
 # ----------------------------------------------------------------------------- friction force
@@ -257,9 +250,10 @@ def test_friction_is_tangential_to_any_surface_normal() -> None:
 # ----------------------------------------------------------------------------- validation
 BAD_PARAMETERS = [
     (FrictionParams, {"mu_s": 0.5, "mu_m": 0.6}, "mu_m"),
-    (FrictionParams, {"v_eps": 0.1}, "v_eps"),  # == v_m
-    (FrictionParams, {"v_eps": 0.2}, "v_eps"),  # > v_m
-    (FrictionParams, {"v_eps": 0.0}, "v_eps"),
+    (FrictionParams, {"stiffness": 0.0}, "stiffness"),
+    (FrictionParams, {"stiffness": -1.0}, "stiffness"),
+    (FrictionParams, {"damping": -1.0}, "damping"),
+    (FrictionParams, {"damping": math.nan}, "damping"),
     (FrictionParams, {"v_m": 0.0}, "v_m"),
     (FrictionParams, {"mu_s": -0.1}, "mu_s"),
     (FrictionParams, {"mu_s": math.nan}, "mu_s"),

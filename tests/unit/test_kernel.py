@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from uavland import aba as compiled
 from uavland import kernel as K
 from uavland.gear import adapt
 from uavland.physics import Physics
@@ -178,10 +179,12 @@ def test_generalized_forces_are_the_jacobian_transpose(case: tuple[Vehicle, Simu
         np.testing.assert_allclose(tau, expected, rtol=0, atol=GENERALIZED_FORCE_REL_TOL * scale)
 
 
-def test_step_kernel_assembles_contact_absorber_and_servo_forces(paper_vehicle: Vehicle) -> None:
-    # One kernel call without advancing: tau must be J^T (the point forces it stored) plus the
-    # servo torques, at states pressed into the ground so that the contact law, the implicit
-    # friction, the absorbers and the servos all act.
+def test_the_stages_assemble_contact_absorber_and_servo_forces(paper_vehicle: Vehicle) -> None:
+    # The stages of one step without advancing, at states pressed into the ground so that the
+    # contact laws, the friction, the absorbers and the servos all act: stage_forces' tau is
+    # J^T (the absorbers' point forces) plus the servo torques; the contacts' mean forces
+    # are what the footpads' outputs report, their J^T f is Pinocchio's, and the compiled
+    # resolution of M^-1 J^T f equals pin.aba's response to that J^T f.
     vehicle = paper_vehicle
     terrain = Flat()
     sim = Simulation(vehicle, terrain, Physics())
@@ -190,44 +193,67 @@ def test_step_kernel_assembles_contact_absorber_and_servo_forces(paper_vehicle: 
     frames = _point_frames(vehicle, sim)
     npt = len(frames)
     nc = vehicle.n_footpads
+    ints, reals, work = sim._ints, sim._reals, sim._work
     touchdown = adapt(vehicle, terrain)
     r = rng(5)
     in_contact = 0
+
+    def jacobian_transpose(q: np.ndarray, pf: np.ndarray) -> np.ndarray:
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        return sum(
+            pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3].T @ pf[i]
+            for i, fid in enumerate(frames)
+        )
+
     for _ in range(N_STATES):
         q = touchdown.configuration(vehicle, touchdown.base_height - r.uniform(0.0, 4e-3))
         q[7:] += r.normal(size=model.nq - 7) * 0.01
         v = r.normal(size=model.nv) * 0.5
-        K.kinematics(q, v, sim._ints, sim._reals, sim._work)
-        sim.refresh_effective_masses(q)  # the implicit damping and friction use these
+        K.kinematics(q, v, ints, reals, work)
+        sim.refresh_effective_masses(q)  # the contacts' sub-steps use these
+        sim._cstate[:] = -1.0  # no friction state: each touching footpad anchors where it is
         tau = np.zeros(model.nv)
-        a = np.zeros(model.nv)
-        status = K.step_kernel(q, v, a, tau, sim._ints, sim._reals, sim._work, sim.dt, False)
-        assert status == K.STATUS_OK
-        in_contact += int(np.sum(sim._cout[:, K.C_ACTIVE] > 0.5))
-        pf = _work_block(sim, K.W_PTF, 3 * npt).reshape(npt, 3)
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        expected = sum(
-            pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3].T @ pf[i]
-            for i, fid in enumerate(frames)
-        )
-        ns = int(sim._ints[K.H_NS])
-        sv = sim._ints[sim._ints[K.I_SV] : sim._ints[K.I_SV] + ns]
+        assert K.stage_forces(q, v, tau, ints, reals, work, False) == K.STATUS_OK
+        # absorbers and servos
+        pf = _work_block(sim, K.W_PTF, 3 * npt).reshape(npt, 3).copy()
+        assert np.all(pf[:nc] == 0.0)  # the contacts are not in tau
+        expected = jacobian_transpose(q, pf)
+        ns = int(ints[K.H_NS])
+        sv = ints[ints[K.I_SV] : ints[K.I_SV] + ns]
         np.add.at(expected, sv, _work_block(sim, K.W_STAU, ns))
         scale = float(np.max(np.abs(expected)))
         np.testing.assert_allclose(tau, expected, rtol=0, atol=GENERALIZED_FORCE_REL_TOL * scale)
-        # the footpad points carry exactly the applied normal + friction forces
-        c = sim._cout
-        contact_force = (
-            c[:, K.C_FNAPP, None] * c[:, K.C_NX : K.C_NZ + 1] + c[:, K.C_FTX : K.C_FTZ + 1]
-        )
-        np.testing.assert_array_equal(pf[:nc], contact_force)
-        # and the absorber points equal and opposite forces along each absorber
-        for k in range(len(vehicle.absorbers)):
+        for k in range(len(vehicle.absorbers)):  # equal and opposite, along each absorber
             up, lo = nc + 2 * k, nc + 2 * k + 1
             np.testing.assert_allclose(pf[up], -pf[lo], rtol=0, atol=1e-12 * scale)
             axis = sim._ptpos[lo] - sim._ptpos[up]
             assert np.linalg.norm(np.cross(pf[lo], axis)) <= 1e-12 * scale
+        # the contacts over the step
+        a = np.zeros(model.nv)
+        compiled.aba_world(q, v, tau, a, ints, reals, work)
+        K.foot_accelerations(ints, reals, work)
+        assert K.stage_contacts(ints, reals, work)
+        in_contact += int(np.sum(sim._cout[:, K.C_FNAPP] > 0.0))
+        mean = _work_block(sim, K.W_CF1, 3 * nc).reshape(nc, 3).copy()
+        c = sim._cout
+        reported = c[:, K.C_FNAPP, None] * c[:, K.C_NX : K.C_NZ + 1] + c[:, K.C_FTX : K.C_FTZ + 1]
+        np.testing.assert_allclose(reported, mean, rtol=0, atol=1e-12 * np.max(np.abs(mean)))
+        tau_c = np.zeros(model.nv)
+        K.contact_generalized_forces(ints, reals, work, tau_c, K.W_CF1)
+        points = np.zeros((npt, 3))
+        points[:nc] = mean
+        expected_c = jacobian_transpose(q, points)
+        scale_c = float(np.max(np.abs(expected_c)))
+        np.testing.assert_allclose(
+            tau_c, expected_c, rtol=0, atol=GENERALIZED_FORCE_REL_TOL * scale_c
+        )
+        response = np.zeros(model.nv)
+        compiled.resolve_contacts(ints, work, mean.ravel().copy(), response)
+        ref = pin.aba(model, data, q, v, tau + tau_c) - pin.aba(model, data, q, v, tau)
+        np.testing.assert_allclose(
+            response, ref, rtol=0, atol=GENERALIZED_FORCE_REL_TOL * np.max(np.abs(ref))
+        )
     assert in_contact >= 2 * N_STATES  # most footpads of most samples are loaded
 
 

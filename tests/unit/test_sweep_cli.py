@@ -51,7 +51,7 @@ def test_boundary_json_resume_and_outputs(
     env = tmp_path / "built.json"
     assert main(["envelope", "build", "--db", str(db), "--out", str(env)]) == EXIT_OK
     capsys.readouterr()
-    assert main(["envelope", "query", str(env), "--slope", "10", "--vy", "3.05", "--json"]) == 0
+    assert main(["envelope", "query", str(env), "--slope", "10", "--vy", "3.01", "--json"]) == 0
     q = _last_json(capsys.readouterr().out)
     assert q["safe"] is True and q["margin_mps"] > 0.0
     assert (

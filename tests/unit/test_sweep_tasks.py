@@ -48,7 +48,7 @@ def test_content_key_is_canonical_and_covers_every_input() -> None:
         LandingTask.create(10.0, -0.201),
         LandingTask.create(10.0, -0.2, vz=1.4),
         LandingTask.create(10.0, -0.2, gear="conventional"),
-        LandingTask.create(10.0, -0.2, dt=1e-4),
+        LandingTask.create(10.0, -0.2, dt=5e-5),
         LandingTask.create(10.0, -0.2, physics=Physics()),
         LandingTask.create(10.0, -0.2, vehicle=VehicleParams(fuselage_mass=17.0)),
         LandingTask.create(10.0, -0.2, settle_speed=0.01),

@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike
 from uavland._version import __version__
 from uavland.errors import ParameterError
 from uavland.physics import Physics
+from uavland.simulation import DEFAULT_DT
 from uavland.sweep.executors import SweepExecutor, make_executor
 from uavland.sweep.landing import (
     DURATION_S,
@@ -650,7 +651,7 @@ def prototype_task(
     physics: Physics | Mapping[str, Any] | None = None,
     gear: str = "adaptive",
     vz: float = 1.5,
-    dt: float = 2e-4,
+    dt: float = DEFAULT_DT,
     duration: float = DURATION_S,
     settle_speed: float = SETTLE_SPEED,
     settle_time: float = SETTLE_TIME_S,
@@ -735,7 +736,7 @@ def stability_boundary(
     vz: float = 1.5,
     gear: str = "adaptive",
     physics: Physics | Mapping[str, Any] | None = None,
-    dt: float = 2e-4,
+    dt: float = DEFAULT_DT,
     duration: float = DURATION_S,
     settle_speed: float = SETTLE_SPEED,
     settle_time: float = SETTLE_TIME_S,

@@ -18,6 +18,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from uavland.constants import DEFAULT_DT
+
 #: Exit statuses (as uavland.cli's).
 EXIT_OK = 0
 
@@ -266,8 +268,10 @@ def add_commands(sub: Any) -> None:
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo draws")
     p.add_argument("--vz", type=float, default=1.5, help="descent speed at touchdown [m/s]")
-    p.add_argument("--gear", choices=("adaptive", "conventional"), default="adaptive")
-    p.add_argument("--dt", type=float, default=2e-4, help="time step [s]")
+    p.add_argument(
+        "--gear", choices=("adaptive", "conventional"), default="adaptive", help="landing gear"
+    )
+    p.add_argument("--dt", type=float, default=DEFAULT_DT, help="time step [s]")
     p.add_argument("--duration", type=float, default=2.2, help="longest simulated time [s]")
     p.add_argument(
         "--simulate-excluded",

@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from uavland.errors import ParameterError
 from uavland.physics import Physics
+from uavland.simulation import DEFAULT_DT
 from uavland.sweep.boundary import (
     EXCLUDED,
     SlopeBoundary,
@@ -182,7 +183,7 @@ def stability_grid(
     vz: float = 1.5,
     gear: str = "adaptive",
     physics: Physics | Mapping[str, Any] | None = None,
-    dt: float = 2e-4,
+    dt: float = DEFAULT_DT,
     duration: float = DURATION_S,
     settle_speed: float = SETTLE_SPEED,
     settle_time: float = SETTLE_TIME_S,
@@ -504,7 +505,7 @@ def stability_probability(
     vz: float = 1.5,
     gear: str = "adaptive",
     physics: Physics | Mapping[str, Any] | None = None,
-    dt: float = 2e-4,
+    dt: float = DEFAULT_DT,
     duration: float = DURATION_S,
     settle_speed: float = SETTLE_SPEED,
     settle_time: float = SETTLE_TIME_S,

@@ -47,6 +47,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from uavland.constants import STANDARD_GRAVITY
 from uavland.errors import (
     AdaptationError,
     SimulationDiverged,
@@ -55,7 +56,7 @@ from uavland.errors import (
 )
 from uavland.physics import Physics
 from uavland.scenarios import touchdown_state
-from uavland.simulation import Simulation
+from uavland.simulation import DEFAULT_DT, Simulation
 from uavland.stability import stability_distance_fast
 from uavland.terrain import Flat, Slope, Terrain
 from uavland.vehicle.model import Vehicle
@@ -78,8 +79,9 @@ SETTLE_SPEED = 0.02
 #: How long every velocity must stay below it [s]: longer than a rocking motion's turning
 #: point lingers there (an angular speed below 0.02 rad/s lasts about 0.04 s / alpha_dot).
 SETTLE_TIME_S = 0.1
-#: Rate at which the stability criterion is checked [Hz]: the rate of landing_case's log.
-CHECK_RATE_HZ = 1000.0
+#: Rate at which the stability criterion is checked [Hz]: the rate of landing_case's log (None:
+#: 1 kHz, or the nearest exact rate below it, see Simulation.run).
+CHECK_RATE_HZ: float | None = None
 
 
 class TaskTimeout(UavlandError):
@@ -183,7 +185,7 @@ def simulate_landing(
     gear: str = "adaptive",
     vehicle: Vehicle | None = None,
     physics: Physics | None = None,
-    dt: float = 2e-4,
+    dt: float = DEFAULT_DT,
     duration: float = DURATION_S,
     settle_speed: float = SETTLE_SPEED,
     settle_time: float = SETTLE_TIME_S,
@@ -216,7 +218,7 @@ def simulate_landing(
         physics = physics or Physics.paper()
         terrain = terrain_for(slope_deg)
         state, targets = touchdown_state(
-            v, terrain, vz=vz, vy=vy, start="touchdown", gravity=physics.gravity or 9.81
+            v, terrain, vz=vz, vy=vy, start="touchdown", gravity=physics.gravity or STANDARD_GRAVITY
         )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", StableStepWarning)

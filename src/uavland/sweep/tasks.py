@@ -38,6 +38,7 @@ from uavland.errors import (
     StableStepWarning,
 )
 from uavland.physics import Physics
+from uavland.simulation import DEFAULT_DT
 from uavland.sweep.landing import (
     BEYOND_LIMIT,
     DIVERGED,
@@ -249,7 +250,7 @@ class LandingTask(_Keyed):
     gear: str = "adaptive"
     vehicle_json: str = ""
     physics_json: str = ""
-    dt: float = 2e-4
+    dt: float = DEFAULT_DT
     duration: float = DURATION_S
     settle_speed: float = SETTLE_SPEED
     settle_time: float = SETTLE_TIME_S
