@@ -181,7 +181,9 @@ def substep_count(
         # stiffness ahead, not the zero of a touchdown.
         u = rate0[c]
         if u > 0.0 and gn > 0.0:
-            d = max(d, (1.25 * u * u / (par[P_K] * gn)) ** 0.4)
+            reach = 1.25 * u * u / (par[P_K] * gn)  # the impact depth to the power 2.5
+            if reach > d * d * math.sqrt(d):
+                d = reach**0.4
         _, kn, cn = normal_force_slopes_scalar(
             d + 1e-12, u, par[P_K], par[P_D], par[P_HC], int(par[P_LAW])
         )
@@ -372,7 +374,7 @@ def footpads_step(
                 peak[PEAK_WIDTH * c] = fn_
                 peak[PEAK_WIDTH * c + 1] = t_start + t_here
             px, py, pz = pos[o] + dp[o], pos[o + 1] + dp[o + 1], pos[o + 2] + dp[o + 2]
-            fx, fy, fz, diss, rate_mid, depth_mid = _contact_substep(
+            fx, fy, fz, diss, law_mid, depth_mid = _contact_substep(
                 remaining,
                 c,
                 px,
@@ -400,7 +402,7 @@ def footpads_step(
             )
             dissipated += diss
             # the peaks also at the sub-step's midpoint: the law's supremum and the depth's
-            fn_mid, _, _ = normal_force_slopes_scalar(depth_mid, rate_mid, kk, dd, hc, law)
+            fn_mid = law_mid
             t_mid = t_start + t_here + 0.5 * remaining
             if fn_mid > peak[PEAK_WIDTH * c]:
                 peak[PEAK_WIDTH * c] = fn_mid
@@ -470,19 +472,21 @@ def _touching_law(
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _normal_damping_power(depth: float, rate: float, par: NDArray[np.float64]) -> float:
-    """Power [W] the normal law's damping takes at (depth, rate): (F - K depth^1.5) rate.
+def _law_and_damping_power(
+    depth: float, rate: float, par: NDArray[np.float64]
+) -> tuple[float, float]:
+    """The normal law [N] at (depth, rate) and the power its damping takes, (F - K d^1.5) rate [W].
 
     The law's own value, not the linearised force the sub-step applied: the difference is the
     integrator's error, which shows in the energy balance, not as dissipation. Where the law
     is clamped at zero (it would pull), its damping takes the elastic force's whole power.
     """
     if depth <= 0.0:
-        return 0.0
+        return 0.0, 0.0
     kk = par[P_K]
     elastic = kk * depth * math.sqrt(depth)
     law = normal_force_scalar(depth, rate, kk, par[P_D], par[P_HC], int(par[P_LAW]))
-    return (law - elastic) * rate
+    return law, (law - elastic) * rate
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -514,8 +518,8 @@ def _contact_substep(
 ) -> tuple[float, float, float, float, float, float]:
     """One footpad in contact over one sub-step.
 
-    Returns its mean force (world, 3), the energy dissipated, and the depth rate and the depth
-    at the sub-step's midpoint (for the peaks of the normal law and of the depth).
+    Returns its mean force (world, 3), the energy dissipated, and the normal law and the depth
+    at the sub-step's midpoint (for the peaks of the law and of the depth).
 
     First as sticking: the pad's spring (stretch z = P (p - anchor)) and damper with the normal
     law, all linearised, by the linearly implicit midpoint rule on the footpad's 3-D system
@@ -596,9 +600,8 @@ def _contact_substep(
             umn = umx * nx + umy * ny + umz * nz
             d_mid = depth - 0.5 * dpn
             tmx, tmy, tmz = umx - umn * nx, umy - umn * ny, umz - umn * nz
-            diss = hh * (
-                _normal_damping_power(d_mid, -umn, par) + ct * (tmx * tmx + tmy * tmy + tmz * tmz)
-            )
+            law_mid, power = _law_and_damping_power(d_mid, -umn, par)
+            diss = hh * (power + ct * (tmx * tmx + tmy * tmy + tmz * tmz))
             w[o], w[o + 1], w[o + 2] = wx + dwx, wy + dwy, wz + dwz
             dp[o] += dpx
             dp[o + 1] += dpy
@@ -606,7 +609,7 @@ def _contact_substep(
             st[s8] = MODE_STICK
             st[s8 + 4] = st[s8 + 5] = st[s8 + 6] = 0.0
             fx, fy, fz = fn_mid * nx + ftx, fn_mid * ny + fty, fn_mid * nz + ftz
-            return fx, fy, fz, diss, -umn, d_mid
+            return fx, fy, fz, diss, law_mid, d_mid
         # Slides: the friction force is the limit, along the pad's force, held over the
         # sub-step; the normal law stays implicit (the same midpoint rule without the pad's
         # spring and damper), and the limit follows its midpoint force.
@@ -689,10 +692,11 @@ def _contact_substep(
     e_end = 0.5 * kt * min(trial, hold) ** 2
     # dissipated: the normal damping's, and the friction's work less the spring's gain
     dptx, dpty, dptz = dpx - dpn * nx, dpy - dpn * ny, dpz - dpn * nz
-    diss = hh * _normal_damping_power(d_mid, -umn, par)
+    law_mid, power = _law_and_damping_power(d_mid, -umn, par)
+    diss = hh * power
     diss += -(ftx * dptx + fty * dpty + ftz * dptz) - (e_end - e_start)
     w[o], w[o + 1], w[o + 2] = wx + dwx, wy + dwy, wz + dwz
     dp[o] += dpx
     dp[o + 1] += dpy
     dp[o + 2] += dpz
-    return mx, my, mz, diss, -umn, d_mid
+    return mx, my, mz, diss, law_mid, d_mid

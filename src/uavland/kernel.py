@@ -213,7 +213,10 @@ def tmp_size(nj: int) -> int:
 
 
 #: A position correction that moves no footpad by more than this is not applied [m]: a
-#: thousandth of a nanometre (a footpad at rest has e ~ 1e-20 m).
+#: thousandth of a nanometre (a footpad at rest has e ~ 1e-20 m). 1e-10 m would skip the
+#: corrections of a standing vehicle's last vibrations (2e-11 m, seen) and save 0.6 us a step,
+#: but a threshold that such values cross makes the compiled and the reference paths take
+#: different decisions on round-off (tests/unit/test_aba.py); kept far below them.
 CORRECTION_FLOOR_M = 1e-12
 #: Scratch of the footpad integrator per footpad (displacement, velocity, two force sets).
 FOOTPAD_SCRATCH = 15

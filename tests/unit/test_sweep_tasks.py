@@ -63,6 +63,16 @@ def test_content_key_is_canonical_and_covers_every_input() -> None:
     assert v2.key != a.key
 
 
+def test_the_engine_revision_is_part_of_the_key(monkeypatch: pytest.MonkeyPatch) -> None:
+    # results of an earlier engine's numerics are never handed back by a store
+    import uavland.sweep.tasks as tasks
+
+    a = LandingTask.create(10.0, -0.2)
+    assert a.inputs()["engine_revision"] == tasks.ENGINE_REVISION
+    monkeypatch.setattr(tasks, "ENGINE_REVISION", tasks.ENGINE_REVISION + 1)
+    assert LandingTask.create(10.0, -0.2).key != a.key
+
+
 def test_canonical_json_rejects_non_finite_and_objects() -> None:
     assert canonical_json({"b": (1, 2.0), "a": -0.0}) == '{"a":0.0,"b":[1,2.0]}'
     with pytest.raises(ParameterError):

@@ -3,9 +3,11 @@
 A task is a small frozen dataclass of plain values. Its **content key** is the SHA-256 of
 its canonical JSON (sorted keys, no blanks, ``repr`` floats): the vehicle's parameters, the
 physics, the gear, the point (slope, vy), the descent speed, the time step, the early-stop
-rule and uavland's version. Two tasks with the same key are the same computation, so a
-results store can hand back a result instead of running it again; a new uavland version
-gives new keys, so results of an older engine are never mixed in.
+rule, uavland's version and the engine's numerics revision
+(:data:`uavland.constants.ENGINE_REVISION`). Two tasks with the same key are the same
+computation, so a results store can hand back a result instead of running it again; a new
+uavland version or engine revision gives new keys, so results of an older engine are never
+mixed in.
 
 A task's **family** is the same hash without the point: all the points of one map share it.
 
@@ -31,6 +33,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 from uavland._version import __version__
+from uavland.constants import ENGINE_REVISION
 from uavland.errors import (
     AdaptationError,
     ParameterError,
@@ -312,6 +315,7 @@ class LandingTask(_Keyed):
             "settle_speed": self.settle_speed,
             "settle_time_s": self.settle_time,
             "version": self.version,
+            "engine_revision": ENGINE_REVISION,
         }
 
     def with_point(self, slope_deg: float, vy: float) -> LandingTask:
