@@ -308,6 +308,8 @@ def footpads_step(
                 state_next[s8 + 1 + a] = pos[o + a]
                 state_next[s8 + 4 + a] = 0.0
             zx = zy = zz = 0.0
+            if touch[2 * c] < 0.0:  # touching from the run's start: its touchdown is now
+                touch[2 * c] = t_start
         elastic += 0.4 * kk * depth * depth * math.sqrt(depth)
         elastic += 0.5 * kt * _dot(zx, zy, zz, zx, zy, zz)
         fprev[o] = fn * nx - kt * zx

@@ -281,12 +281,19 @@ def _terrain(
 
 @nb.njit(cache=True)
 def _locate(axis: NDArray[np.float64], value: float) -> tuple[int, float, float]:
-    """Cell index, fraction and clamped flag-derivative factor of value on a grid axis."""
+    """Cell index, fraction and derivative factor (1 / width, 0 where clamped) on a grid axis.
+
+    As :class:`uavland.terrain.Heightfield`: beyond the grid the value is clamped to its border
+    (and the derivative along the axis is zero); on the border lines themselves, as on every
+    grid line, the cell is the one on the + side, or the last cell on the last line.
+    """
     n = axis.size
-    if value <= axis[0]:
+    if value < axis[0]:
         return 0, 0.0, 0.0
-    if value >= axis[n - 1]:
+    if value > axis[n - 1]:
         return n - 2, 1.0, 0.0
+    if value == axis[n - 1]:
+        return n - 2, 1.0, 1.0 / (axis[n - 1] - axis[n - 2])
     lo = 0
     hi = n - 1
     while hi - lo > 1:

@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from uavland.physics import Physics
 from uavland.scenarios import drop_test, landing_case, touchdown_state
+from uavland.simulation import Simulation
 from uavland.terrain import Flat, Slope, Step
 from uavland.vehicle.model import Vehicle
 
@@ -102,6 +104,26 @@ def test_touchdown_start_puts_the_footpads_on_the_surface(paper_vehicle: Vehicle
     assert drop.q[1] - state.q[1] == pytest.approx(0.2 * 1.5 / G, rel=1e-12)
 
 
+# A touchdown start's peak is the Kelvin-Voigt jump D v (v = 1.5 m/s exactly): the engine
+# evaluates it at the crossing, with the effective masses in place, whether the footpads start
+# on the surface or a micrometre above it (that used to read 514 N against 2542). 1e-3: the
+# other legs' pull within the first sub-step (2644.5 N seen against D v = 2644.5).
+JUMP_REL_TOL = 1e-3
+
+
+@pytest.mark.parametrize("lift", [0.0, 1e-6])
+def test_a_touchdown_start_peaks_at_the_jump(paper_vehicle: Vehicle, lift: float) -> None:
+    state, targets = touchdown_state(paper_vehicle, Flat(), vz=1.5, start="touchdown")
+    state.q[2] += lift
+    physics = Physics.paper()
+    sim = Simulation(paper_vehicle, Flat(), physics, targets=targets)
+    traj = sim.run(state, 0.05)
+    jump = physics.contact.damping * 1.5
+    np.testing.assert_allclose(traj.peak_normal_force, jump, rtol=JUMP_REL_TOL)
+    # the touchdown is the run's start (or the micrometre's fall later)
+    np.testing.assert_allclose(traj.touchdown_times, lift / 1.5, atol=1e-9)
+
+
 @pytest.mark.parametrize(("slope_deg", "vy"), [(0.0, 1.5), (10.0, -0.2)])
 def test_adaptive_landing_cases_are_stable_and_settle(slope_deg: float, vy: float) -> None:
     result = landing_case(slope_deg, vy, "adaptive", duration=1.5)
@@ -124,10 +146,10 @@ def test_conventional_gear_is_less_stable_than_the_adaptive(slope_deg: float, vy
 @pytest.mark.xfail(
     strict=True,
     reason="the paper's conventional gear overturns in both landing cases (at 1.8 s and "
-    "0.4 s); uavland's rocks (up to 7 and 13 deg) but stays up with the calibrated physics. "
-    "Its flat-ground boundary is 4.26 m/s at mu_s = 2 and 3.45 m/s with the fuselage's centre "
-    "of mass 0.2 m higher (docs/validation.rst). This test flips to passing if a calibration "
-    "reproduces the overturns.",
+    "0.4 s); uavland's rocks (up to 5.7 and 11.5 deg) but stays up with the calibrated "
+    "physics. Its flat-ground boundary is 2.54 m/s at mu_s = 2 and 2.52 m/s with the "
+    "fuselage's centre of mass 0.2 m higher (docs/validation.rst). This test flips to passing "
+    "if a calibration reproduces the overturns.",
 )
 @pytest.mark.parametrize(("slope_deg", "vy"), [(0.0, 1.5), (10.0, -0.2)])
 def test_conventional_gear_overturns_in_the_paper_cases(slope_deg: float, vy: float) -> None:

@@ -19,7 +19,7 @@ from uavland import kernel as K
 from uavland.gear import adapt
 from uavland.physics import Physics
 from uavland.simulation import Simulation
-from uavland.terrain import Flat
+from uavland.terrain import Compound, Flat, Heightfield, Slope, Step, Terrain
 from uavland.vehicle.model import Vehicle
 
 RNG_SEED = 20240612
@@ -300,3 +300,50 @@ def test_integrate_freeflyer_zero_velocity_is_identity(ball: Vehicle) -> None:
     got = q.copy()
     K.integrate_freeflyer(got, np.zeros(6), 1e-3)
     np.testing.assert_allclose(got, q, rtol=0, atol=1e-16)
+
+
+# ----------------------------------------------------------------------------- terrain parity
+def _parity_terrains() -> list[Terrain]:
+    rng_ = rng(9)
+    x = np.array([-1.0, -0.4, 0.1, 0.5, 1.2])
+    y = np.array([-0.8, -0.1, 0.3, 1.0])
+    field = Heightfield(x, y, rng_.normal(size=(x.size, y.size)) * 0.05)
+    return [
+        Flat(base_height=0.03),
+        Step(step_height=0.05, edge=0.1, direction_deg=30.0, base_height=-0.01),
+        Slope(angle_deg=12.0, direction_deg=-40.0, origin=(0.2, -0.3), base_height=0.02),
+        field,
+        Compound(Slope(angle_deg=5.0), Step(step_height=-0.04, edge=0.3), field),
+    ]
+
+
+@pytest.mark.parametrize("index", range(5), ids=["flat", "step", "slope", "heightfield", "sum"])
+def test_the_kernels_terrain_is_terrain_py(paper_vehicle: Vehicle, index: int) -> None:
+    """One source of the ground: the kernel's packed terrain gives terrain.py's heights and
+    gradients, at random points, on a heightfield's grid lines and nodes, its borders and
+    beyond them, and on a step's edge (round-off: 1e-15 m, 1e-13 for the gradients)."""
+    terrain = _parity_terrains()[index]
+    sim = Simulation(paper_vehicle, terrain, Physics(), warn_stable_step=False)
+    r = rng(10 + index)
+    pts = [tuple(p) for p in r.uniform(-2.0, 2.0, size=(400, 2))]
+    fields = [terrain] if isinstance(terrain, Heightfield) else []
+    if isinstance(terrain, Compound):
+        fields = [t for t in terrain.terrains if isinstance(t, Heightfield)]
+    for f in fields:  # grid lines, nodes, borders, beyond
+        for gx in f.x:
+            pts += [(gx, yy) for yy in (*f.y, f.y[0] - 0.5, f.y[-1] + 0.5, 0.0)]
+        for gy in f.y:
+            pts += [(xx, gy) for xx in (f.x[0] - 0.5, f.x[-1] + 0.5, 0.05)]
+    if isinstance(terrain, Step):  # on the edge itself
+        ux, uy = terrain.direction
+        pts += [(terrain.edge * ux - s * uy, terrain.edge * uy + s * ux) for s in (-1, 0, 1)]
+    xs = np.array([p[0] for p in pts])
+    ys = np.array([p[1] for p in pts])
+    expected_h = terrain.height(xs, ys)
+    expected_g = terrain.gradient(xs, ys)
+    for k in range(xs.size):
+        h, gx, gy = K._terrain(float(xs[k]), float(ys[k]), sim._ints, sim._reals)
+        assert h == pytest.approx(float(expected_h[k]), abs=1e-15), (xs[k], ys[k])
+        np.testing.assert_allclose(
+            (gx, gy), expected_g[k], rtol=0, atol=1e-13, err_msg=f"at ({xs[k]}, {ys[k]})"
+        )
