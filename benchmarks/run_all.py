@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Run every benchmark (``make bench``): bench_step.py, bench_dt.py, then bench_boundary.py.
+"""Run every benchmark (``make bench``): bench_step, bench_dt, bench_boundary, bench_mujoco.
 
 Run: ``python benchmarks/run_all.py [--json] [--strict] [--quick]``.
 
@@ -52,18 +52,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="short smoke run")
     args = parser.parse_args(argv)
     step_args = ["--strict"] if args.strict else []
-    dt_args: list[str] = []
+    dt_args: list[str] = ["--json"]
     boundary_args: list[str] = ["--json"]
     if args.quick:
         boundary_args.append("--quick")
         step_args += ["--steps", "2000", "--repeats", "2"]
-        dt_args += ["--dts", "5e-5,2e-4", "--duration", "0.5"]
+        dt_args += ["--dts", "2e-4,1e-4,5e-5", "--boundary-dts", "2e-4,1e-4,5e-5", "--slopes", "10"]
     results: dict[str, Any] = {}
     codes: dict[str, int] = {}
     for name, script, extra in (
         ("bench_step", "bench_step.py", step_args),
         ("bench_dt", "bench_dt.py", dt_args),
         ("bench_boundary", "bench_boundary.py", boundary_args),
+        ("bench_mujoco", "bench_mujoco.py", ["--json"]),
     ):
         codes[name], results[name] = run(script, extra)
     failed = [k for k, c in codes.items() if c != 0]
@@ -76,8 +77,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  bench_step {key}: {ratio} (target <= {t['target']:g}) {t['verdict']}")
     dtres = results.get("bench_dt")
     if dtres:
-        best = dtres["largest_clean_dt_s"]
-        print(f"  bench_dt largest clean dt: {'none' if best is None else f'{best:g} s'}")
+        rows = [r for land in dtres["landings"].values() for r in land["figures"].values()]
+        rows += list(dtres["boundaries"].values())
+        within = sum(1 for r in rows if r.get("within"))
+        print(f"  bench_dt: {within} of {len(rows)} figures within their targets at the default dt")
     if args.json:
         print(json.dumps({"benchmarks": results, "exit_codes": codes}, default=float))
     return 1 if failed else 0
