@@ -52,8 +52,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="short smoke run")
     args = parser.parse_args(argv)
     step_args = ["--strict"] if args.strict else []
-    dt_args: list[str] = ["--json"]
-    boundary_args: list[str] = ["--json"]
+    dt_args: list[str] = []
+    boundary_args: list[str] = []
     if args.quick:
         boundary_args.append("--quick")
         step_args += ["--steps", "2000", "--repeats", "2"]
@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
         ("bench_step", "bench_step.py", step_args),
         ("bench_dt", "bench_dt.py", dt_args),
         ("bench_boundary", "bench_boundary.py", boundary_args),
-        ("bench_mujoco", "bench_mujoco.py", ["--json"]),
+        ("bench_mujoco", "bench_mujoco.py", []),
     ):
         codes[name], results[name] = run(script, extra)
     failed = [k for k, c in codes.items() if c != 0]

@@ -8,7 +8,7 @@ here without importing the engine.
 #: (``benchmarks/bench_dt.py``, docs/convergence.rst) are within 2 % of their dt -> 0
 #: estimates or their stated absolute tolerances, except three small ones (the step drop's
 #: largest roll by 0.016 deg, the flat landing's steady roll by 0.021 deg, the 15 deg boundary
-#: by 0.022 m/s). 2e-4 s missed by more: the boundaries by up to 0.03 m/s, the step drop's
+#: by 0.022 m/s). 2e-4 s missed by more: the boundaries by up to 0.023 m/s, the step drop's
 #: largest roll by 0.06 deg. The price is twice the steps of 2e-4 s.
 DEFAULT_DT = 1e-4
 #: Revision of the engine's numerics: part of every landing's content key

@@ -1,9 +1,9 @@
 """The footpads' contact dynamics within one time step, resolved on sub-steps.
 
 Why: a footpad is a light body (its inverse effective mass along the normal, g_n = n^T J M^-1
-J^T n, is about 3 /kg on the paper's UAV) pressed by a stiff, strongly damped contact: the
-Kelvin-Voigt damping alone gives it a time constant 1 / (D g_n) of about 0.2 ms, the length
-of the default step. A force law sampled once per step cannot follow that transient: the
+J^T n, is about 3.3 /kg on the paper's UAV) pressed by a stiff, strongly damped contact: the
+Kelvin-Voigt damping alone gives it a time constant 1 / (D g_n) of about 0.17 ms, under two
+default steps. A force law sampled once per step cannot follow that transient: the
 touchdown peak becomes a sample, the force history depends on where touchdown falls inside
 the step, and friction, which scales with the normal force, inherits the error.
 

@@ -101,11 +101,11 @@ class Physics:
             if name in data:
                 fields = dict(data[name])
                 if name == "friction" and "v_eps" in fields:
-                    # uavland 0.1's regularisation speed: the elasto-plastic friction of 0.2
-                    # needs none (a file written by 0.1 still loads, with the new model)
+                    # the regularised friction's speed band: the elasto-plastic friction needs
+                    # none (a file written before it still loads, with the new model)
                     warnings.warn(
-                        "friction.v_eps is ignored: friction sticks through the pad's "
-                        "tangential stiffness since uavland 0.2 (FrictionParams.stiffness)",
+                        "friction.v_eps is ignored: friction now sticks through the pad's "
+                        "tangential stiffness (FrictionParams.stiffness)",
                         DeprecationWarning,
                         stacklevel=2,
                     )

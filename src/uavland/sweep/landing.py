@@ -9,11 +9,13 @@ every logged sample) and two early stops, which are what make a sweep affordable
 * **overturned**: the first logged sample whose stability distance (paper eq. 5) is negative;
   the criterion of :mod:`uavland.stability`, evaluated by a compiled copy of it;
 * **settled**: every generalized velocity below ``settle_speed`` [m/s, rad/s] for
-  ``settle_time`` [s] with the stability distance positive. The regularised friction lets the
-  footpads creep at a few mm/s for as long as the run lasts, so the engine's own settle test
-  (1 mm/s) rarely fires; at 2 cm/s the vehicle's kinetic energy is about 10 mJ, three orders
-  of magnitude below the work needed to tip its centre of mass over a side of the footprint
-  (about 15 J for the paper's UAV), so nothing afterwards can overturn it.
+  ``settle_time`` [s] with the stability distance positive. At 2 cm/s the vehicle's kinetic
+  energy is about 10 mJ, three orders of magnitude below the work needed to tip its centre of
+  mass over a side of the footprint (about 15 J for the paper's UAV). But a vehicle balancing
+  on two legs just past the boundary can tip slowly enough to pass this test: of the 82
+  bracket ends of the paper's map that ``benchmarks/bench_boundary.py`` lands again for 2.2 s,
+  one (14 deg, vy = 3.056 m/s, the stable end of that slope's bracket) was stopped as settled
+  and overturns later.
 
 Otherwise the run ends at ``duration`` (2.2 s: the paper's slowest overturn is at 1.8 s).
 
