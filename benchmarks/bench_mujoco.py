@@ -59,25 +59,36 @@ TAIL_S = 0.2
 IMPEDANCE = 0.99
 
 
+def drop_figures(
+    t: np.ndarray, z: np.ndarray, vz: np.ndarray, touchdown: float, vertical_force: np.ndarray
+) -> dict[str, float]:
+    """The five figures of a drop, the same way for both engines, from its base height and
+    vertical speed, its touchdown and its total vertical contact force per step."""
+    moving = np.flatnonzero(np.abs(vz) > SETTLE_SPEED_MPS)
+    return {
+        "touchdown_time_s": touchdown,
+        "settled_height_m": float(np.mean(z[t >= t[-1] - TAIL_S])),
+        "rebound_speed_mps": float(np.max(vz[t >= touchdown])),
+        "settling_time_s": float(t[moving[-1]]) if moving.size else 0.0,
+        "peak_total_vertical_force_n": float(np.max(vertical_force)),
+    }
+
+
 def uavland_drop(dt: float, duration: float) -> dict[str, Any]:
     """The drop in uavland: the five figures, and the contact numbers MuJoCo is set from."""
     result = ul.drop_test(
         None, ul.Flat(), vz=TOUCHDOWN_SPEED, duration=duration, dt=dt, log_rate=1.0 / dt
     )
     tr = result.trajectory
-    t = tr.time
-    vz = tr.base_linear_velocity[:, 2]
-    z = tr.base_position[:, 2]
-    touchdown = float(np.nanmin(tr.touchdown_times))
-    after = t >= touchdown
     fn_applied = tr.contact[:, :, K.C_FNAPP] * tr.contact[:, :, K.C_NZ]
-    moving = np.flatnonzero(np.abs(vz) > SETTLE_SPEED_MPS)
     return {
-        "touchdown_time_s": touchdown,
-        "settled_height_m": float(np.mean(z[t >= t[-1] - TAIL_S])),
-        "rebound_speed_mps": float(np.max(vz[after])),
-        "settling_time_s": float(t[moving[-1]]) if moving.size else 0.0,
-        "peak_total_vertical_force_n": float(np.max(fn_applied.sum(axis=1))),
+        **drop_figures(
+            tr.time,
+            tr.base_position[:, 2],
+            tr.base_linear_velocity[:, 2],
+            float(np.nanmin(tr.touchdown_times)),
+            fn_applied.sum(axis=1),
+        ),
         "peak_total_law_n": float(np.sum(tr.peak_normal_force)),
         "wall_time_s": float(tr.meta["wall_time_s"]),
     }
@@ -85,7 +96,7 @@ def uavland_drop(dt: float, duration: float) -> dict[str, Any]:
 
 def mujoco_drop(dt: float, duration: float) -> dict[str, Any]:
     """The drop in MuJoCo with the contact set from uavland's K and D."""
-    vehicle, adaptation, sim, q0 = build_uavland(dt)
+    vehicle, adaptation, _, q0 = build_uavland(dt)
     ph = ul.Physics.paper()
     sim_paper = ul.Simulation(
         vehicle, ul.Flat(), ph, dt=dt, targets=adaptation.motor_targets(vehicle)
@@ -142,14 +153,8 @@ def mujoco_drop(dt: float, duration: float) -> dict[str, Any]:
     wall = time.perf_counter() - start
     touched = np.flatnonzero(ncon > 0)
     touchdown = float(t[touched[0]]) if touched.size else math.nan
-    after = t >= touchdown
-    moving = np.flatnonzero(np.abs(vz) > SETTLE_SPEED_MPS)
     return {
-        "touchdown_time_s": touchdown,
-        "settled_height_m": float(np.mean(z[t >= t[-1] - TAIL_S])),
-        "rebound_speed_mps": float(np.max(vz[after])),
-        "settling_time_s": float(t[moving[-1]]) if moving.size else 0.0,
-        "peak_total_vertical_force_n": float(np.max(ftot)),
+        **drop_figures(t, z, vz, touchdown, ftot),
         "wall_time_s": wall,
         "contact": {
             "g_n_per_kg": g_n,

@@ -245,7 +245,8 @@ def footpads_step(
         state_next: Out: the friction state at the step's end.
         par: Contact and friction parameters (P_* indices).
         impulse: Out: each footpad's contact impulse over the step, world (3 nc,) [N s].
-        law0: Out: the normal law at the step's start (nc,) [N].
+        law0: The normal law at the step's start (nc,), :func:`touching_law` of each
+            footpad's depth and depth rate [N] (the caller's: it sizes the sub-steps too).
         peak: In/out: per footpad (``PEAK_WIDTH``), the supremum of the normal law so far and
             its time, the largest mean normal force a step applied and its step's start, and
             the largest depth and its time.
@@ -291,13 +292,11 @@ def footpads_step(
         zx, zy, zz = zx - zn * nx, zy - zn * ny, zz - zn * nz
         rate = -_dot(nx, ny, nz, vel[o], vel[o + 1], vel[o + 2])
         if depth < 0.0 or (depth == 0.0 and rate <= 0.0):
-            law0[c] = 0.0
             if state_next[s8] != MODE_NONE:  # left the ground since: the pad lets go
                 released += 0.5 * kt * _dot(zx, zy, zz, zx, zy, zz)
             state_next[s8] = MODE_NONE
             continue
-        fn, _, _ = _touching_law(depth, rate, kk, dd, hc, law)
-        law0[c] = fn
+        fn = law0[c]
         if fn > peak[PEAK_WIDTH * c]:
             peak[PEAK_WIDTH * c] = fn
             peak[PEAK_WIDTH * c + 1] = t_start
@@ -371,7 +370,7 @@ def footpads_step(
                 if law == KELVIN_VOIGT and dd * rate > peak[PEAK_WIDTH * c]:  # the jump D delta_dot
                     peak[PEAK_WIDTH * c] = dd * rate
                     peak[PEAK_WIDTH * c + 1] = t_start + t_here
-            fn_, kn_, cn_ = _touching_law(depth, rate, kk, dd, hc, law)
+            fn_, kn_, cn_ = touching_law(depth, rate, kk, dd, hc, law)
             if fn_ > peak[PEAK_WIDTH * c]:
                 peak[PEAK_WIDTH * c] = fn_
                 peak[PEAK_WIDTH * c + 1] = t_start + t_here
@@ -457,18 +456,19 @@ def footpads_step(
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _touching_law(
+def touching_law(
     depth: float, rate: float, kk: float, dd: float, hc: float, law: int
 ) -> tuple[float, float, float]:
     """The normal law and its slopes (force, dF/d depth, dF/d rate) of a touching footpad.
 
-    At zero depth, a touchdown, the right limit depth -> 0+: Kelvin-Voigt's jump D rate with
-    its damping slope D, not the law's out-of-contact zero (which would leave the footpad's
-    first sub-step in contact undamped: an error proportional to that sub-step's length).
+    At zero depth while penetrating, a touchdown, the right limit depth -> 0+: Kelvin-Voigt's
+    jump D rate with its damping slope D, not the law's out-of-contact zero (which would leave
+    the footpad's first sub-step in contact undamped: an error proportional to that
+    sub-step's length). Zero out of contact.
     """
     if depth > 0.0:
         return normal_force_slopes_scalar(depth, rate, kk, dd, hc, law)
-    if law == KELVIN_VOIGT and rate > 0.0:
+    if depth == 0.0 and law == KELVIN_VOIGT and rate > 0.0:
         return dd * rate, 0.0, dd
     return 0.0, 0.0, 0.0
 

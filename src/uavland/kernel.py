@@ -52,6 +52,7 @@ from uavland.contact_step import (
     crossing_time,
     footpads_step,
     substep_count,
+    touching_law,
 )
 
 # Joint types understood by the kernel.
@@ -1051,10 +1052,8 @@ def stage_contacts(
     elastic = 0.0
     if any_active:
         rates = cout[C_RATE::C_WIDTH]
-        for c in range(nc):
-            law0[c] = normal_force_scalar(
-                depth0[c], rates[c], cpar[0], cpar[1], cpar[2], int(cpar[3])
-            )
+        for c in range(nc):  # once: it sizes the sub-steps and starts them
+            law0[c] = touching_law(depth0[c], rates[c], cpar[0], cpar[1], cpar[2], int(cpar[3]))[0]
         nsub = substep_count(dt, nc, active, depth0, rates, g_normal, g_tangent, cstate, law0, cpar)
         t_start = work[ints[W_CLOCK] + K_STEPS] * dt
         dissipated, elastic = footpads_step(
