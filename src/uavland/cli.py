@@ -10,20 +10,28 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from uavland._status import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    exit_status,
+    interruptible,
+)
 from uavland._version import __version__
 from uavland.constants import DEFAULT_DT
 from uavland.errors import AdaptationError, ModelError, ParameterError, UavlandError
 
-EXIT_OK = 0
-EXIT_FAILED = 1
-EXIT_BAD_INPUT = 2
+__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_OK", "build_parser", "main"]
 
 
 class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -219,7 +227,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         print(replay.save_html(html))
     if args.open:
         with replay:
-            print(replay.open(), flush=True)
+            print(replay.open(host=args.host), flush=True)
             print("serving the replay; Ctrl-C stops the viewer", file=sys.stderr)
             wait_for_interrupt()
     return EXIT_OK
@@ -440,6 +448,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--open", action="store_true", help="start a Meshcat server and print its URL")
     p.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address the --open server listens on (another than 127.0.0.1 serves the replay "
+        "to anyone who can reach it, with a warning; 0.0.0.0: every interface)",
+    )
+    p.add_argument(
         "--stride",
         type=_positive_int,
         default=1,
@@ -516,6 +530,18 @@ def _add_sweep_commands(sub: Any) -> None:
     add_commands(sub)
 
 
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    """A warning as the command line shows it: one line, no source location."""
+    print(f"uavland: warning: {message}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status."""
     parser = build_parser()
@@ -525,13 +551,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_BAD_INPUT
     try:
-        return func(args)
+        with interruptible(), warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            return func(args)
     except (ParameterError, AdaptationError, ModelError) as exc:
         # Out-of-range input, including a terrain beyond the gear's adaptation limits.
         print(f"uavland: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except UavlandError as exc:
         print(f"uavland: failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt as exc:
+        # Ctrl-C, SIGTERM or SIGHUP (uavland._status): no traceback, 128 + the signal.
+        print(f"uavland: {str(exc) or 'interrupted'}", file=sys.stderr)
+        return exit_status(exc)
+    except BrokenPipeError:
+        # The reader of stdout went away (``uavland ... | head``): nothing more to say to it.
+        # Point stdout at /dev/null so that the interpreter's final flush does not fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
         return EXIT_FAILED
 
 

@@ -26,7 +26,6 @@ from __future__ import annotations
 import concurrent.futures as cf
 import dataclasses
 import math
-import multiprocessing
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -34,7 +33,12 @@ from typing import Any
 
 from uavland.errors import ParameterError, UavlandError
 from uavland.physics import Physics
-from uavland.sweep.executors import default_workers, workers_failed_to_start
+from uavland.sweep.executors import (
+    default_workers,
+    kill_pool,
+    process_pool,
+    workers_failed_to_start,
+)
 from uavland.sweep.grid import apply_parameters
 from uavland.sweep.tasks import physics_dict, physics_from_dict
 from uavland.vehicle.params import VehicleParams
@@ -316,16 +320,21 @@ def boundary_sensitivity(
         for i, v in enumerate(todo):
             record(i, _search(v, settings))
     else:
-        context = multiprocessing.get_context("forkserver")
-        with cf.ProcessPoolExecutor(max_workers=n_workers, mp_context=context) as pool:
+        pool = process_pool(n_workers)
+        try:
             futures = {pool.submit(_search, v, settings): i for i, v in enumerate(todo)}
-            try:
-                for future in cf.as_completed(futures):
-                    record(futures[future], future.result())
-            except cf.process.BrokenProcessPool as exc:
-                if not any(row is not None for row in rows):
-                    raise workers_failed_to_start() from exc
-                raise UavlandError(f"a worker process died during the search: {exc}") from exc
+            for future in cf.as_completed(futures):
+                record(futures[future], future.result())
+        except cf.process.BrokenProcessPool as exc:
+            if not any(row is not None for row in rows):
+                raise workers_failed_to_start() from exc
+            raise UavlandError(f"a worker process died during the search: {exc}") from exc
+        except BaseException:
+            # Interrupted (Ctrl-C, SIGTERM): the searches in flight are not waited for.
+            kill_pool(pool)
+            raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
     if errors:
         raise UavlandError("the boundary search failed for " + "; ".join(errors))
     return [row for row in rows if row is not None]

@@ -526,7 +526,9 @@ def test_cli_replay_open_prints_the_url(
     saved: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     calls: list[str] = []
-    monkeypatch.setattr(Replay, "open", lambda self, zmq_url=None: "http://127.0.0.1:7000/static/")
+    monkeypatch.setattr(
+        Replay, "open", lambda self, zmq_url=None, host="": "http://127.0.0.1:7000/static/"
+    )
     monkeypatch.setattr(Replay, "close", lambda self: calls.append("close"))
     monkeypatch.setattr(replay_mod, "wait_for_interrupt", lambda: calls.append("wait"))
     assert main(["replay", str(saved), "--open"]) == EXIT_OK
@@ -646,5 +648,6 @@ def test_live_viewer_serves_the_scene(drop: LandingResult) -> None:
             (c["type"], c["path"]) for c in offline
         )
         assert _clips(from_server) == _clips(offline)
-        process = replay.viewer.window.server_proc
+        process = replay._server
+        assert process is not None and process.poll() is None  # uavland's own server runs
     assert process.poll() is not None  # close() stopped the server

@@ -719,9 +719,10 @@ class _Session:
     def __enter__(self) -> _Session:
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, exc_type: object, *exc: object) -> None:
         if self.own_executor:
-            self.executor.close()  # type: ignore[union-attr]
+            # Interrupted or failed: the tasks in flight are not waited for.
+            self.executor.close(abandon=exc_type is not None)  # type: ignore[union-attr]
         if self.own_store and self.store is not None:
             self.store.close()
 

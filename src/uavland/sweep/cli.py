@@ -18,10 +18,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from uavland._status import EXIT_OK, exit_status
 from uavland.constants import DEFAULT_DT
-
-#: Exit statuses (as uavland.cli's).
-EXIT_OK = 0
 
 
 def _emit_json(payload: dict[str, Any]) -> None:
@@ -71,22 +69,18 @@ def _majority_boundaries(pmap: Any) -> list[dict[str, Any]]:
     return out
 
 
-#: Exit status after Ctrl-C (128 + SIGINT), as a shell reports it.
-EXIT_INTERRUPTED = 130
-
-
 def cmd_boundary(args: argparse.Namespace) -> int:
     """``uavland boundary`` (Ctrl-C stops it; what was stored stays for the rerun)."""
     try:
         return _boundary(args)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         where = (
             f"; the results so far are in {args.db}: rerun the same command to resume"
             if args.db
             else ""
         )
-        print(f"uavland: interrupted{where}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        print(f"uavland: {str(exc) or 'interrupted'}{where}", file=sys.stderr)
+        return exit_status(exc)
 
 
 def _boundary(args: argparse.Namespace) -> int:
@@ -311,6 +305,7 @@ def add_commands(sub: Any) -> None:
     e.add_argument("--json", action="store_true", help="print one JSON object")
     e.set_defaults(func=cmd_envelope_query)
     p.set_defaults(func=_envelope_help(p))
+    _add_store_commands(sub)
 
 
 def _accept_negative_ranges(parser: argparse.ArgumentParser) -> None:
@@ -329,6 +324,95 @@ def _envelope_help(parser: argparse.ArgumentParser) -> Any:
         return 2
 
     return show
+
+
+def _add_store_commands(sub: Any) -> None:
+    """Register ``uavland store check FILE`` and ``uavland store repair FILE``."""
+    p = sub.add_parser("store", help="results store: check its health, repair a damaged one")
+    ssub = p.add_subparsers(dest="store_command", metavar="ACTION", parser_class=type(p))
+    c = ssub.add_parser(
+        "check",
+        help="rows, invalid rows, integrity and leases of a store, read-only "
+        "(exit 0 healthy, 1 problems found)",
+    )
+    c.add_argument("file", metavar="FILE", type=Path, help="results store (SQLite)")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.set_defaults(func=cmd_store_check)
+    r = ssub.add_parser(
+        "repair",
+        help="save every readable valid row into a fresh store at FILE; the damaged original "
+        "is kept as FILE.corrupt-TIMESTAMP",
+    )
+    r.add_argument("file", metavar="FILE", type=Path, help="results store (SQLite)")
+    r.add_argument("--json", action="store_true", help="print one JSON object")
+    r.set_defaults(func=cmd_store_repair)
+    p.set_defaults(func=_envelope_help(p))
+
+
+def _by_reason(counts: dict[str, int]) -> str:
+    return ", ".join(f"{n} {reason}" for reason, n in sorted(counts.items()))
+
+
+def cmd_store_check(args: argparse.Namespace) -> int:
+    """``uavland store check FILE``: exit 0 when healthy, 1 when problems were found."""
+    import shlex
+
+    from uavland._status import EXIT_FAILED
+    from uavland.sweep.store import check_store
+
+    report = check_store(args.file)
+    if args.json:
+        _emit_json(report.to_dict())
+        return EXIT_OK if report.healthy else EXIT_FAILED
+    if report.schema is None and report.healthy:
+        print(f"{report.path}: empty (no results yet; a sweep makes it a store)")
+        return EXIT_OK
+    invalid = sum(report.invalid.values())
+    print(f"{report.path}: uavland results store, schema {report.schema}")
+    rows = f"{report.read} read, {report.valid} valid, {invalid} invalid"
+    if invalid:
+        rows += f" ({_by_reason(report.invalid)})"
+    rows += f", {report.unreadable} unreadable rowids"
+    if report.table_rows is None:
+        rows += "; the table cannot say how many it holds"
+    elif report.table_rows != report.read:
+        rows += f"; the table says it holds {report.table_rows}"
+    print(f"  rows:      {rows}")
+    for i, line in enumerate(report.integrity[:10] or ("ok",)):
+        print(f"  {'integrity:' if i == 0 else '':<11}{line}")
+    if len(report.integrity) > 10:
+        print(f"  {'':<11}... {len(report.integrity) - 10} more")
+    print(f"  leases:    {report.leases_live} live, {report.leases_stale} stale")
+    if report.healthy:
+        print("healthy")
+        return EXIT_OK
+    print(
+        f"problems found: 'uavland store repair {shlex.quote(str(args.file))}' saves the "
+        f"{report.valid} valid rows into a fresh store (a sweep would also compute the invalid "
+        "rows again, but refuses a damaged file)"
+    )
+    return EXIT_FAILED
+
+
+def cmd_store_repair(args: argparse.Namespace) -> int:
+    """``uavland store repair FILE``."""
+    from uavland.sweep.store import repair_store
+
+    report = repair_store(args.file)
+    if args.json:
+        _emit_json(report.to_dict())
+        return EXIT_OK
+    if not report.repaired:
+        print(f"{report.path} is healthy ({report.kept} rows): nothing to repair")
+        return EXIT_OK
+    lost = sum(report.dropped.values())
+    detail = f" ({_by_reason(report.dropped)})" if lost else ""
+    print(
+        f"repaired {report.path}: kept {report.kept} rows in a fresh store; lost {lost} "
+        f"invalid rows{detail} and {report.unreadable} unreadable rowids"
+    )
+    print(f"the damaged original is kept as {report.backup}")
+    return EXIT_OK
 
 
 __all__ = ["add_commands", "cmd_boundary", "cmd_envelope_build", "cmd_envelope_query"]

@@ -24,6 +24,7 @@ import os
 from abc import ABC, abstractmethod
 from typing import Any
 
+from uavland._lifetime import end_with
 from uavland.errors import ParameterError, UavlandError
 from uavland.sweep.tasks import Result, Task, execute, warm_up
 
@@ -64,14 +65,14 @@ class SweepExecutor(ABC):
         return f"{self.name} ({self.workers} workers)"
 
     @abstractmethod
-    def close(self) -> None:
-        """Stop the workers."""
+    def close(self, *, abandon: bool = False) -> None:
+        """Stop the workers; ``abandon``: do not wait for the tasks in flight (interrupted)."""
 
     def __enter__(self) -> SweepExecutor:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        self.close(abandon=exc_type is not None)
 
 
 class InlineExecutor(SweepExecutor):
@@ -87,7 +88,7 @@ class InlineExecutor(SweepExecutor):
         future.set_result(execute(task, timeout))
         return future
 
-    def close(self) -> None:
+    def close(self, *, abandon: bool = False) -> None:
         """Nothing to stop."""
 
 
@@ -102,9 +103,41 @@ def workers_failed_to_start() -> UavlandError:
     )
 
 
-def _init_worker(warm: bool) -> None:
+def _init_worker(driver_pid: int, warm: bool) -> None:
+    # A worker ends with its driver, however the driver ends (uavland._lifetime).
+    end_with(driver_pid)
     if warm:
         warm_up()
+
+
+def kill_pool(pool: cf.ProcessPoolExecutor) -> bool:
+    """Kill a pool's worker processes at once (the pool breaks); False if it had none."""
+    processes = getattr(pool, "_processes", None) or {}
+    for process in list(processes.values()):
+        process.kill()
+    return bool(processes)
+
+
+def process_pool(
+    workers: int, *, warm: bool = False, start_method: str = "forkserver"
+) -> cf.ProcessPoolExecutor:
+    """A process pool whose workers end with this process (the one path to local workers).
+
+    Args:
+        workers: Number of processes.
+        warm: Warm each worker when it starts (load the kernel, build the paper's vehicle).
+        start_method: multiprocessing start method (``forkserver``, ``spawn`` or ``fork``).
+    """
+    context = multiprocessing.get_context(start_method)
+    if start_method == "forkserver":
+        # The server imports these once; each worker is a fork of it, uavland loaded.
+        context.set_forkserver_preload(["uavland.sweep.tasks"])
+    return cf.ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=context,
+        initializer=_init_worker,
+        initargs=(os.getpid(), warm),
+    )
 
 
 class ProcessExecutor(SweepExecutor):
@@ -130,19 +163,11 @@ class ProcessExecutor(SweepExecutor):
             )
         self.workers = int(workers) if workers is not None else default_workers()
         self.warm = warm
-        self.context = multiprocessing.get_context(start_method)
-        if start_method == "forkserver":
-            # The server imports these once; each worker is a fork of it, uavland loaded.
-            self.context.set_forkserver_preload(["uavland.sweep.tasks"])
+        self.start_method = start_method
         self._pool = self._start()
 
     def _start(self) -> cf.ProcessPoolExecutor:
-        pool = cf.ProcessPoolExecutor(
-            max_workers=self.workers,
-            mp_context=self.context,
-            initializer=_init_worker,
-            initargs=(self.warm,),
-        )
+        pool = process_pool(self.workers, warm=self.warm, start_method=self.start_method)
         if self.warm:
             # Start every worker now (and wait for its warm-up), not on the first tasks.
             try:
@@ -164,13 +189,12 @@ class ProcessExecutor(SweepExecutor):
 
     def kill_workers(self) -> bool:
         """Kill every worker process (the pool breaks; :meth:`restart` replaces it)."""
-        processes = getattr(self._pool, "_processes", None) or {}
-        for process in list(processes.values()):
-            process.kill()
-        return bool(processes)
+        return kill_pool(self._pool)
 
-    def close(self) -> None:
-        """Stop the workers (tasks in flight are abandoned)."""
+    def close(self, *, abandon: bool = False) -> None:
+        """Stop the workers; ``abandon``: kill them rather than wait for tasks in flight."""
+        if abandon:
+            kill_pool(self._pool)
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -240,7 +264,7 @@ class DaskExecutor(SweepExecutor):
         where = "local cluster" if self.cluster is not None else "cluster"
         return f"dask {where} at {self.address} ({self.workers} worker threads)"
 
-    def close(self) -> None:
+    def close(self, *, abandon: bool = False) -> None:
         """Disconnect (and stop the local cluster)."""
         self.client.close()
         if self.cluster is not None:
@@ -282,5 +306,7 @@ __all__ = [
     "ProcessExecutor",
     "SweepExecutor",
     "default_workers",
+    "kill_pool",
     "make_executor",
+    "process_pool",
 ]

@@ -35,6 +35,9 @@ import io
 import math
 import os
 import signal
+import subprocess
+import sys
+import tempfile
 import threading
 import time
 import warnings
@@ -49,6 +52,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from uavland.errors import ModelError, ParameterError, TerrainError, UavlandError
 from uavland.trajectory import Trajectory
+from uavland.viz.meshcat_server import LOOPBACK
 
 if TYPE_CHECKING:
     from uavland.terrain import Terrain
@@ -619,6 +623,7 @@ class Replay:
         )
         self.visual_model = self._build_visual_model()
         self._viewer: Any = None
+        self._server: subprocess.Popen[bytes] | None = None
         self._joint_placements: NDArray[np.float64] | None = None
 
     # ------------------------------------------------------------------ construction
@@ -894,21 +899,35 @@ class Replay:
         p.write_text(text, encoding="utf-8")
         return p
 
-    def open(self, zmq_url: str | None = None) -> str:
+    def open(self, zmq_url: str | None = None, *, host: str = LOOPBACK) -> str:
         """Show the replay in a live Meshcat viewer and return the viewer's URL.
 
         Args:
             zmq_url: A running Meshcat server's ZMQ address; default start one (a subprocess
-                that :meth:`close` stops). No browser is started: open the URL.
+                that :meth:`close` stops, and that ends by itself when this process ends).
+                No browser is started: open the URL.
+            host: Address the started server listens on [IP]: 127.0.0.1 (this machine only)
+                by default; another address (``0.0.0.0``: every interface) serves the replay
+                to anyone who can reach it, with a warning.
 
         Raises:
             UavlandError: The Meshcat server did not start.
         """
         meshcat = import_meshcat()
+        if zmq_url is None:
+            if host not in (LOOPBACK, "localhost", "::1"):
+                warnings.warn(
+                    f"the replay server listens on {host}: anyone who can reach this machine "
+                    "on that address can watch the replay and send the viewer commands",
+                    UserWarning,
+                    stacklevel=2,
+                )
+            self._server, zmq_url = _start_server(host)
         try:
             with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL itself
                 viewer = meshcat.Visualizer(zmq_url=zmq_url)
         except Exception as exc:  # meshcat raises RuntimeError, zmq errors, OSError, ...
+            self.close()
             raise UavlandError(f"the Meshcat server did not start: {exc}") from exc
         self._viewer = viewer
         self.draw(viewer)
@@ -922,13 +941,11 @@ class Replay:
     def close(self) -> None:
         """Stop the Meshcat server that :meth:`open` started (if any)."""
         viewer, self._viewer = self._viewer, None
-        if viewer is None:
-            return
-        window = viewer.window
-        socket = getattr(window, "zmq_socket", None)
-        if socket is not None:
-            socket.close(linger=0)
-        process = getattr(window, "server_proc", None)
+        if viewer is not None:
+            socket = getattr(viewer.window, "zmq_socket", None)
+            if socket is not None:
+                socket.close(linger=0)
+        process, self._server = self._server, None
         if process is not None and process.poll() is None:
             process.kill()
             process.wait(timeout=10)
@@ -963,6 +980,41 @@ def save_html(
     if not isinstance(trajectory, Trajectory):
         trajectory = load_trajectory(trajectory)
     return Replay(trajectory, **kwargs).save_html(path)
+
+
+#: How long to wait for the replay server to say where it serves [s].
+SERVER_START_S = 30.0
+
+
+def _start_server(host: str) -> tuple[subprocess.Popen[bytes], str]:
+    """Start :mod:`uavland.viz.meshcat_server` on ``host``; the process and its ZMQ URL."""
+    command = [sys.executable, "-u", "-m", "uavland.viz.meshcat_server"]
+    # Its log goes to a file, never to a pipe that nobody reads once it runs (a full pipe
+    # would stall the server).
+    log = tempfile.TemporaryFile()
+    process = subprocess.Popen(
+        [*command, "--host", host, "--parent", str(os.getpid())],
+        stdout=subprocess.PIPE,
+        stderr=log,
+        # Its own session, so that Ctrl-C in a terminal or a notebook reaches the replay's
+        # owner (which then stops it) and not the server directly.
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + SERVER_START_S
+    assert process.stdout is not None
+    while time.monotonic() < deadline:
+        line = process.stdout.readline().decode(errors="replace").strip()
+        if line.startswith("zmq_url="):
+            return process, line.split("=", 1)[1]
+        if not line and process.poll() is not None:
+            break
+    process.kill()
+    process.wait(timeout=10)
+    log.seek(0)
+    reason = log.read().decode(errors="replace").strip().splitlines()
+    raise UavlandError(
+        f"the Meshcat server did not start on {host}: {reason[-1] if reason else 'no output'}"
+    )
 
 
 def wait_for_interrupt(poll_s: float = 1.0) -> None:
