@@ -10,6 +10,7 @@ import pinocchio as pin
 import pytest
 
 from uavland.errors import ParameterError
+from uavland.vehicle.checks import check_body_inertias, check_urdf_links
 from uavland.vehicle.kinematics import LEG_JOINTS
 from uavland.vehicle.params import N_LEGS, VehicleParams
 from uavland.vehicle.urdf import save_urdf, write_urdf
@@ -159,6 +160,14 @@ def test_every_massive_link_has_a_physical_inertia(gear: str) -> None:
         for i1, i2, i3 in ((a, b, cc), (b, cc, a), (cc, a, b)):
             assert i1 + i2 >= i3 - slack, f"{link.get('name')}: triangle inequality"
     assert massive == 1 + N_LEGS * 9  # fuselage; per leg 6 parts and 3 motors
+
+
+@pytest.mark.parametrize("gear", GEARS)
+def test_the_written_urdf_passes_the_loaders_checks(gear: str) -> None:
+    text = write_urdf(gear=gear)  # type: ignore[arg-type]
+    model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
+    check_urdf_links(text, model, "write_urdf")  # raises ModelError on a fault
+    check_body_inertias(model, "write_urdf")
 
 
 @pytest.mark.parametrize("gear", GEARS)

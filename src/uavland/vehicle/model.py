@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from uavland.axes import to_paper_axes
 from uavland.errors import ModelError, ParameterError
+from uavland.vehicle.checks import build_urdf_model, check_body_inertias
 from uavland.vehicle.kinematics import LEG_JOINTS, LegGeometry
 from uavland.vehicle.params import N_LEGS, VehicleParams
 from uavland.vehicle.urdf import (
@@ -131,9 +132,17 @@ class Vehicle:
         urdf_text: str | None = None,
         nominal_q: ArrayLike | None = None,
     ) -> None:
-        """Compose a vehicle from a Pinocchio model and its named parts (prefer the factories)."""
+        """Compose a vehicle from a Pinocchio model and its named parts (prefer the factories).
+
+        Raises:
+            ModelError: The root joint is not a free flyer, there is no footpad, ``nominal_q``
+                has the wrong shape, or a body has a mass that is not finite and > 0 or a
+                rotational inertia that is not positive definite (the factories check the
+                triangle inequality and each URDF link too).
+        """
         if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
             raise ModelError("the model's root joint must be a free flyer (JointModelFreeFlyer)")
+        check_body_inertias(model, f"model {name!r}", triangle=False)
         if not footpads:
             raise ModelError("a vehicle needs at least one footpad (contact frame)")
         self._model = model
@@ -166,7 +175,7 @@ class Vehicle:
     def from_params(cls, params: VehicleParams, gear: Gear = "adaptive") -> Vehicle:
         """Build the paper-style vehicle described by ``params``."""
         text = write_urdf(params, gear)
-        model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
+        model = build_urdf_model(f"the URDF written from VehicleParams ({gear} gear)", text=text)
         model.name = "uavland_uav" if gear == "adaptive" else "uavland_uav_conventional"
         footpads = []
         for leg in range(1, N_LEGS + 1):
@@ -218,6 +227,12 @@ class Vehicle:
     ) -> Vehicle:
         """Load any URDF as a floating-base vehicle with the named contact frames.
 
+        The model is checked as it is loaded (:mod:`uavland.vehicle.checks`): every link moved
+        by a joint (and the root link) has an ``<inertial>`` with a finite mass > 0, every
+        ``<inertial>`` has finite values, a mass >= 0 and principal moments that are >= 0 and
+        satisfy ``I1 + I2 >= I3``, and every Pinocchio body (a link with what its fixed joints
+        carry) has a mass > 0 and a positive-definite inertia.
+
         Args:
             path: URDF file.
             contact_frames: Names of the frames at the contact spheres' centres (e.g. the feet
@@ -226,16 +241,15 @@ class Vehicle:
             name: Vehicle name; default the URDF's robot name.
 
         Raises:
-            ModelError: The file is missing or unreadable, or a frame is not in the model.
+            ModelError: The file is missing or unreadable (the message carries urdfdom's
+                reason), a link or a body fails the checks above (the message names the file,
+                the link and the value), or a frame is not in the model.
             ParameterError: A radius is negative or the counts do not match.
         """
         path = Path(path)
         if not path.is_file():
             raise ModelError(f"URDF file not found: {path}")
-        try:
-            model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
-        except (RuntimeError, ValueError) as exc:
-            raise ModelError(f"Pinocchio cannot read {path}: {exc}") from exc
+        model = build_urdf_model(str(path), path=path)
         frames = list(contact_frames)
         if not frames:
             raise ParameterError("contact_frames", "must name at least one frame")
