@@ -64,7 +64,7 @@ class AbsorberParams:
         return self.preload / (self.stop_stiffness - self.stiffness)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def absorber_force_parts_scalar(
     stroke: float,
     rate: float,
@@ -94,7 +94,7 @@ def absorber_force_parts_scalar(
     return elastic + dissipative, dissipative
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def absorber_force_scalar(
     stroke: float,
     rate: float,
@@ -111,7 +111,7 @@ def absorber_force_scalar(
     )[0]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def absorber_energy_scalar(
     stroke: float, max_stroke: float, stiffness: float, preload: float, stop_k: float
 ) -> float:

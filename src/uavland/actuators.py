@@ -43,7 +43,7 @@ class ServoParams:
             _check("torque_limit", self.torque_limit, positive=True, allow_zero=False)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def servo_torque_scalar(
     kp: float,
     kd: float,

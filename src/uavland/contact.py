@@ -145,7 +145,7 @@ class FrictionParams:
 
 
 # --------------------------------------------------------------------------- scalar kernels
-@nb.njit(cache=True, fastmath=False)
+@nb.njit(cache=True, fastmath=False, error_model="numpy")
 def normal_force_slopes_scalar(
     depth: float, depth_rate: float, stiffness: float, damping: float, hc: float, law: int
 ) -> tuple[float, float, float]:
@@ -170,7 +170,7 @@ def normal_force_slopes_scalar(
     return force, slope_depth, slope_rate
 
 
-@nb.njit(cache=True, fastmath=False)
+@nb.njit(cache=True, fastmath=False, error_model="numpy")
 def normal_force_scalar(
     depth: float, depth_rate: float, stiffness: float, damping: float, hc: float, law: int
 ) -> float:
@@ -178,7 +178,7 @@ def normal_force_scalar(
     return normal_force_slopes_scalar(depth, depth_rate, stiffness, damping, hc, law)[0]
 
 
-@nb.njit(cache=True, fastmath=False)
+@nb.njit(cache=True, fastmath=False, error_model="numpy")
 def stribeck_scalar(speed: float, mu_s: float, mu_m: float, v_m: float) -> float:
     """Sliding friction coefficient ``mu(|v|)`` at a slip speed [m/s]: mu_s at 0, mu_m >= v_m."""
     v = abs(speed)

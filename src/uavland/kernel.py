@@ -27,9 +27,13 @@ offsets sit in the header slots below, so that a call crosses the Python/numba b
 cheaply. The kernel is tested against the Pinocchio computations it replaces (placements,
 velocities, Jacobians, ``pin.integrate``, ``pin.aba``).
 
-The compiled functions use numba's ``error_model="numpy"``: a division by zero gives inf or
-NaN instead of raising, and the guards turn a non-finite state into
-:class:`~uavland.errors.SimulationDiverged` on both forward-dynamics paths alike.
+Every compiled function of the step (here and in :mod:`uavland.aba`,
+:mod:`uavland.contact_step`, :mod:`uavland.contact`, :mod:`uavland.absorber`,
+:mod:`uavland.actuators`) uses numba's ``error_model="numpy"``: a float division by zero gives
+inf or NaN, as it does in numpy and in the reference path's ``pin.aba``, instead of numba's
+default ``ZeroDivisionError``, and the guards (:func:`stage_forces`, at every state of both
+forward-dynamics paths) turn a non-finite or runaway state into
+:class:`~uavland.errors.SimulationDiverged`.
 """
 
 from __future__ import annotations
@@ -204,6 +208,10 @@ K_STEPS = 0
 K_WIDTH = 1
 
 STATUS_OK, STATUS_NONFINITE, STATUS_RUNAWAY = 0, 1, 2
+#: A free flyer's quaternion is an orientation while |q|^2 is within this of 1 [-]: far above
+#: the round-off of the step's renormalisation (1e-16) and of a quaternion written with seven
+#: digits (1e-7), far below a quaternion that lost its norm (an all-zero one: |q|^2 = 0).
+QUATERNION_NORM2_TOLERANCE = 1e-6
 #: The fixed part of the small scratch W_TMP (then 6 nj for point_increments).
 TMP_FIXED = 51
 
@@ -228,14 +236,14 @@ def contact_scratch_size(nc: int) -> int:
     return FOOTPAD_SCRATCH * nc + 9 + 13 * nc + 3 * nc
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _cross(
     a0: float, a1: float, a2: float, b0: float, b1: float, b2: float
 ) -> tuple[float, float, float]:
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _terrain(
     x: float, y: float, ints: NDArray[np.int64], reals: NDArray[np.float64]
 ) -> tuple[float, float, float]:
@@ -280,7 +288,7 @@ def _terrain(
     return h, gx, gy
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _locate(axis: NDArray[np.float64], value: float) -> tuple[int, float, float]:
     """Cell index, fraction and derivative factor (1 / width, 0 where clamped) on a grid axis.
 
@@ -307,7 +315,7 @@ def _locate(axis: NDArray[np.float64], value: float) -> tuple[int, float, float]
     return lo, (value - axis[lo]) / width, 1.0 / width
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _heightfield(
     x: float, y: float, ints: NDArray[np.int64], reals: NDArray[np.float64]
 ) -> tuple[float, float, float]:
@@ -328,7 +336,7 @@ def _heightfield(
     return h, hx, hy
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _quat_to_rot(qx: float, qy: float, qz: float, qw: float, out: NDArray[np.float64]) -> None:
     out[0] = 1 - 2 * (qy * qy + qz * qz)
     out[1] = 2 * (qx * qy - qz * qw)
@@ -341,7 +349,7 @@ def _quat_to_rot(qx: float, qy: float, qz: float, qw: float, out: NDArray[np.flo
     out[8] = 1 - 2 * (qx * qx + qy * qy)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def integrate_freeflyer(q: NDArray[np.float64], v: NDArray[np.float64], dt: float) -> None:
     """q[0:7] <- q[0:7] (+) dt v[0:6] on SE(3), as pin.integrate (v in the local frame)."""
     wx, wy, wz = v[3] * dt, v[4] * dt, v[5] * dt
@@ -382,7 +390,7 @@ def integrate_freeflyer(q: NDArray[np.float64], v: NDArray[np.float64], dt: floa
     q[3], q[4], q[5], q[6] = nx / norm, ny / norm, nz / norm, nw / norm
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def kinematics(
     q: NDArray[np.float64],
     v: NDArray[np.float64],
@@ -540,7 +548,7 @@ def kinematics(
         pvel[3 * i + 2] = vel[3 * j + 2] + cz
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def point_jacobians(
     ints: NDArray[np.int64],
     reals: NDArray[np.float64],
@@ -606,7 +614,7 @@ def point_jacobians(
             j = parent[j]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def contact_inverse_mass(
     jac: NDArray[np.float64], minv_upper: NDArray[np.float64], out: NDArray[np.float64]
 ) -> None:
@@ -648,7 +656,7 @@ def contact_inverse_mass(
             out[j, i] = acc
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _generalized_forces(
     ints: NDArray[np.int64],
     reals: NDArray[np.float64],
@@ -784,7 +792,7 @@ def _guards(
         if ints[ints[I_JTYPE] + j] == J_FREEFLYER:
             iq = ints[ints[I_IDXQ] + j]
             norm2 = q[iq + 3] ** 2 + q[iq + 4] ** 2 + q[iq + 5] ** 2 + q[iq + 6] ** 2
-            if not (abs(norm2 - 1.0) < 1e-6):
+            if not (abs(norm2 - 1.0) < QUATERNION_NORM2_TOLERANCE):
                 energy[E_BADINDEX] = iq + 3
                 return STATUS_NONFINITE
     return STATUS_OK

@@ -17,7 +17,9 @@ The stiff linear dampers are integrated implicitly so that large steps stay clea
   in one step instead of making it chatter.
 
 Guards: NaN/Inf or a runaway velocity raise :class:`~uavland.errors.SimulationDiverged` with the
-time, the step and the offending coordinates; a footpad deeper than its radius raises
+time, the step and the offending coordinate (in the message and as fields), on both dynamics
+paths alike; an initial state with a non-finite entry or a quaternion not of unit norm is bad
+input, a :class:`~uavland.errors.ParameterError`; a footpad deeper than its radius raises
 :class:`~uavland.errors.ContactError` (tunnelling); a footpad inside the terrain at the start
 raises :class:`~uavland.errors.InitialPenetrationError`; a step beyond the estimated stable step
 warns with :class:`~uavland.errors.StableStepWarning`.
@@ -26,6 +28,7 @@ warns with :class:`~uavland.errors.StableStepWarning`.
 from __future__ import annotations
 
 import math
+import numbers
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -274,6 +277,12 @@ class _Packer:
         return ints, reals, np.zeros(max(self.n_work, 1))
 
 
+#: An initial base quaternion is taken (and normalised) while |q|^2 is within this of 1 [-]:
+#: a unit quaternion whose components were rounded to four decimals is off by up to about
+#: 4e-4; an all-zero or a doubled quaternion is no orientation and is refused.
+INPUT_QUATERNION_NORM2_TOLERANCE = 1e-3
+
+
 class Simulation:
     """A vehicle on a terrain under given physics, with a fixed time step.
 
@@ -316,6 +325,22 @@ class Simulation:
             if t.shape != (vehicle.nq - 7,):
                 raise ParameterError(
                     "targets", f"must hold {vehicle.nq - 7} joint values, got {t.shape}"
+                )
+            bad_target = np.flatnonzero(~np.isfinite(t))
+            if bad_target.size:
+                i = int(bad_target[0])
+                joint = next(
+                    (
+                        str(vehicle.model.names[j])
+                        for j in range(2, vehicle.model.njoints)
+                        if vehicle.model.joints[j].idx_q == 7 + i
+                    ),
+                    "?",
+                )
+                raise ParameterError(
+                    "targets",
+                    f"must be finite joint values [rad or m], got {float(t[i])!r} at index {i} "
+                    f"({joint})",
                 )
             full_targets[7:] = t
         self.targets = full_targets
@@ -755,10 +780,14 @@ class Simulation:
 
         Raises:
             InitialPenetrationError: A footpad starts inside the terrain.
-            SimulationDiverged: NaN/Inf or a runaway velocity (message: time, step, coords).
+            SimulationDiverged: NaN/Inf or a runaway velocity, with the time, the step and the
+                coordinate in its message and its fields (``time``, ``step``, ``coordinate``,
+                ``value``).
             ContactError: A footpad tunnelled deeper than its radius.
-            ParameterError: Bad arguments, or a controller's command that does not fit the
-                servos (wrong length, non-finite values; any command with no servos).
+            ParameterError: Bad arguments; an initial state that is no state (a non-finite
+                time, q, v or contact state, a quaternion not of unit norm: refused before the
+                first step); or a controller's command that does not fit the servos (wrong
+                length, non-finite values; any command with no servos).
         """
         if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
             raise ParameterError("duration", f"must be > 0 [s], got {duration!r}")
@@ -783,13 +812,7 @@ class Simulation:
             t0, q_in, v_in = 0.0, np.asarray(state[0]), np.asarray(state[1])
         q = self.to_model_q(q_in)
         v = np.zeros(self.model.nv) if np.size(v_in) == 0 else self.to_model_v(v_in)
-        state_values = np.concatenate([q, v])
-        bad = np.flatnonzero(~np.isfinite(state_values))
-        if bad.size:
-            raise SimulationDiverged(
-                f"the initial state holds a non-finite value (NaN/Inf) in "
-                f"{self._coordinate_name(int(bad[0]))} at t = {t0:.6g} s (step 0)"
-            )
+        q = self._check_initial_state(t0, q, v, contact_state)
         depth = self.contact_depths(q)
         worst = int(np.argmax(depth)) if depth.size else 0
         radius = np.array([f.radius for f in self.vehicle.footpads])
@@ -869,7 +892,7 @@ class Simulation:
         next_control = 0 if controller is not None else n_steps + 1
         while True:
             if status:
-                self._diverged(status, t0 + k * dt, k)
+                self._diverged(status, t0 + k * dt, k, packed)
             if k == next_log:
                 t = t0 + k * dt
                 log_t[n_logged] = t
@@ -890,7 +913,9 @@ class Simulation:
                         f"footpad {self.vehicle.footpads[worst_pad].name} tunnelled "
                         f"{cout[worst_pad, K.C_DEPTH]:.4g} m into the terrain (radius "
                         f"{radius[worst_pad]:g} m) at t = {t:.6g} s, step {k}: the contact is too "
-                        "soft for this impact or dt too large"
+                        "soft for this impact or dt too large",
+                        time=float(t),
+                        step=int(k),
                     )
                 if k == n_steps:
                     break
@@ -954,6 +979,59 @@ class Simulation:
             log_rate=1.0 / (log_every * dt),
         )
 
+    def _check_initial_state(
+        self,
+        t0: float,
+        q: NDArray[np.float64],
+        v: NDArray[np.float64],
+        contact_state: NDArray[np.float64] | None,
+    ) -> NDArray[np.float64]:
+        """Refuse an initial state that is no state: bad input, before any step is taken.
+
+        Returns:
+            ``q``, its base quaternion normalised (a rounded unit quaternion is accepted).
+
+        Raises:
+            ParameterError: A non-finite time, a non-finite entry of q, v or the contact
+                state, or a base quaternion that is not of unit norm (an all-zero one is no
+                orientation, and the step's renormalisation would divide by its norm). The
+                message names the field, the coordinate and its value.
+        """
+        if not (isinstance(t0, numbers.Real) and math.isfinite(t0)):
+            raise ParameterError("state.t", f"must be a finite time [s], got {t0!r}")
+        nq = self.model.nq
+        for field, values, offset in (("state.q", q, 0), ("state.v", v, nq)):
+            bad = np.flatnonzero(~np.isfinite(values))
+            if bad.size:
+                i = int(bad[0])
+                raise ParameterError(
+                    field,
+                    f"must be finite, got {float(values[i])!r} in "
+                    f"{self._coordinate_name(offset + i)}",
+                )
+        # the root is the only free flyer (see _pack): its quaternion is q[3:7]
+        quat = q[3:7]
+        norm2 = float(np.dot(quat, quat))
+        if not abs(norm2 - 1.0) < INPUT_QUATERNION_NORM2_TOLERANCE:
+            raise ParameterError(
+                "state.q",
+                f"q[3:7] (base quaternion x y z w) must be a unit quaternion (|q|^2 within "
+                f"{INPUT_QUATERNION_NORM2_TOLERANCE:g} of 1), got {quat.tolist()} "
+                f"(|q|^2 = {norm2:.6g}); normalise it",
+            )
+        q = q.copy()
+        q[3:7] = quat / math.sqrt(norm2)
+        if contact_state is not None:
+            bad = np.argwhere(~np.isfinite(contact_state))
+            if bad.size:
+                pad, column = (int(x) for x in bad[0])
+                raise ParameterError(
+                    "state.contact",
+                    f"must be finite, got {float(contact_state[pad, column])!r} in column "
+                    f"{column} of footpad {self.vehicle.footpads[pad].name}",
+                )
+        return q
+
     def _compute(self, packed: NDArray[np.float64], a: NDArray[np.float64], advanced: bool) -> int:
         """Forces, the contacts over the step and the acceleration at the packed state.
 
@@ -986,17 +1064,26 @@ class Simulation:
         a[:] = a_free
         return K.STATUS_OK
 
-    def _diverged(self, status: int, t: float, k: int) -> None:
-        """Raise SimulationDiverged for a failed guard at step k (time t)."""
+    def _diverged(self, status: int, t: float, k: int, packed: NDArray[np.float64]) -> None:
+        """Raise SimulationDiverged for a failed guard at step k (time t) of the packed state.
+
+        The kernel's guards (:func:`uavland.kernel.stage_forces`, on both paths) return the
+        status and leave the offending coordinate, an index into (q, v), in ``E_BADINDEX``.
+        """
         index = int(self._energy[K.E_BADINDEX])
         what = (
             "a non-finite value (NaN/Inf)"
             if status == K.STATUS_NONFINITE
             else (f"a runaway velocity (> {self.physics.max_speed:g})")
         )
+        coordinate = self._coordinate_name(index)
         raise SimulationDiverged(
             f"simulation diverged at t = {t:.6g} s (step {k}, dt = {self.dt:g} s): {what} in "
-            f"{self._coordinate_name(index)}"
+            f"{coordinate}",
+            time=float(t),
+            step=int(k),
+            coordinate=coordinate,
+            value=float(packed[index]),
         )
 
     @staticmethod

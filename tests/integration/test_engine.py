@@ -791,13 +791,13 @@ def _nan_state(vehicle: Vehicle, q: np.ndarray, which: str, index: int) -> tuple
 
 
 @pytest.mark.parametrize(("which", "index", "name"), NAN_COORDINATES)
-def test_nan_in_the_state_raises_simulation_diverged(
+def test_nan_in_the_initial_state_is_refused_as_bad_input(
     paper_sim: tuple[Simulation, np.ndarray], which: str, index: int, name: str
 ) -> None:
     sim, q = paper_sim
-    with pytest.raises(SimulationDiverged, match=r"non-finite value \(NaN/Inf\)") as info:
+    with pytest.raises(ParameterError, match=r"must be finite, got nan") as info:
         sim.run(_nan_state(sim.vehicle, q, which, index), 0.01)
-    assert "t = " in str(info.value) and "step" in str(info.value)
+    assert info.value.field == f"state.{which}"
 
 
 @pytest.mark.parametrize(("which", "index", "name"), NAN_COORDINATES)
@@ -805,7 +805,7 @@ def test_nan_in_the_state_is_named(
     paper_sim: tuple[Simulation, np.ndarray], which: str, index: int, name: str
 ) -> None:
     sim, q = paper_sim
-    with pytest.raises(SimulationDiverged) as info:
+    with pytest.raises(ParameterError) as info:
         sim.run(_nan_state(sim.vehicle, q, which, index), 0.01)
     assert name in str(info.value)
 
