@@ -1,8 +1,9 @@
 """The command line's exit statuses, and termination signals handled like Ctrl-C.
 
 The exit statuses are a contract (docs/cli.rst): :data:`EXIT_OK` success,
-:data:`EXIT_FAILED` failed work, :data:`EXIT_BAD_INPUT` bad input, ``128 + signal`` when
-interrupted (:data:`EXIT_INTERRUPTED` for Ctrl-C).
+:data:`EXIT_FAILED` failed work, :data:`EXIT_BAD_INPUT` bad input, :data:`EXIT_UNSAFE` an
+``envelope query`` verdict of UNSAFE, ``128 + signal`` when interrupted
+(:data:`EXIT_INTERRUPTED` for Ctrl-C).
 
 ``SIGTERM`` (``kill``, a batch system's time limit) and ``SIGHUP`` (a closed terminal) raise
 :class:`Interrupted`, a :class:`KeyboardInterrupt`: the command stops the way Ctrl-C stops it
@@ -24,6 +25,9 @@ EXIT_OK = 0
 EXIT_FAILED = 1
 #: The input was refused before any work (a parameter out of range, an unreadable model).
 EXIT_BAD_INPUT = 2
+#: ``uavland envelope query``: the landing is outside the safe envelope (a verdict, not a
+#: failure: scripts branch on it, ``uavland envelope query ... || abort``).
+EXIT_UNSAFE = 3
 #: Ctrl-C (128 + SIGINT), as a shell reports it; SIGTERM gives 143 and SIGHUP 129.
 EXIT_INTERRUPTED = 130
 

@@ -19,11 +19,13 @@ from typing import Any
 
 import numpy as np
 
+from uavland._outputs import check_output, plot_formats
 from uavland._status import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_OK,
+    EXIT_UNSAFE,
     exit_status,
     interruptible,
 )
@@ -31,7 +33,18 @@ from uavland._version import __version__
 from uavland.constants import DEFAULT_DT
 from uavland.errors import AdaptationError, ModelError, ParameterError, UavlandError
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_OK", "build_parser", "main"]
+#: Suffixes of a browser replay page.
+HTML_SUFFIXES = (".html", ".htm")
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_FAILED",
+    "EXIT_INTERRUPTED",
+    "EXIT_OK",
+    "EXIT_UNSAFE",
+    "build_parser",
+    "main",
+]
 
 
 class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -104,6 +117,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 def _cmd_urdf(args: argparse.Namespace) -> int:
     from uavland.vehicle import save_urdf
 
+    check_output(args.out, "--out", (".urdf",))
     path = save_urdf(args.out, gear=args.gear)
     print(f"wrote {path} ({args.gear} gear)")
     return EXIT_OK
@@ -150,10 +164,17 @@ def _cmd_drop(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.vz) and args.vz >= 0.0):
         raise ParameterError("--vz", f"must be a descent speed >= 0 [m/s], got {args.vz!r}")
     terrain = parse_terrain(args.terrain)
+    # Every output is checked before the simulation (a bad path is exit 2, not a traceback
+    # after the work).
+    if args.save:
+        check_output(args.save, "--save", (".npz",))
+    if args.plot:
+        check_output(args.plot, "--plot", plot_formats())
     if args.html:
         from uavland.viz.meshcat import import_meshcat
 
         import_meshcat()  # fail before the simulation when meshcat is missing
+        check_output(args.html, "--html", HTML_SUFFIXES)
     result = drop_test(
         None,
         terrain,
@@ -217,6 +238,8 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     from uavland.viz.meshcat import Replay, import_meshcat, wait_for_interrupt
 
     import_meshcat()
+    if args.html is not None:
+        check_output(args.html, "--html", HTML_SUFFIXES)
     replay = Replay.from_file(
         args.trajectory, stride=args.stride, speed=args.speed, forces=not args.no_forces
     )
@@ -254,7 +277,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     payload = result.to_dict()
     if args.json:
         _emit_json(payload)
-        return EXIT_OK
+        return EXIT_OK if result.converged else EXIT_FAILED
     print("fitted:")
     for name, value in result.fitted.items():
         print(f"  {name:<18} {value:.6g}")
@@ -274,6 +297,8 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     from uavland.validation import format_rst, format_table, report, validate
 
     quiet = args.json or args.quiet
+    if args.rst:
+        check_output(args.rst, "--rst", (".rst", ".txt"))
     rows = validate(boundaries=not args.no_boundaries, progress=None if quiet else print)
     if args.rst:
         args.rst.parent.mkdir(parents=True, exist_ok=True)
@@ -311,6 +336,8 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         if len(values) != 1:
             raise ParameterError(name, f"--set takes one value, got {len(values)}")
         baseline[name] = values[0]
+    if args.csv:
+        check_output(args.csv, "--csv")
     rows = boundary_sensitivity(
         variations,
         baseline=baseline,
@@ -322,6 +349,21 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         workers=args.workers,
         progress=None if args.json else show,
     )
+    # The table first (stdout), the optional file after it.
+    if args.json:
+        _emit_json(
+            {
+                "slope_deg": args.slope,
+                "baseline": baseline,
+                "sign": -1 if args.negative else 1,
+                "gear": args.gear,
+                "vy_max_mps": args.vy_max,
+                "resolution_mps": args.resolution,
+                "rows": [row.to_dict() for row in rows],
+            }
+        )
+    else:
+        print(format_sensitivity(rows, args.vy_max, baseline))
     if args.csv:
         args.csv.parent.mkdir(parents=True, exist_ok=True)
         with args.csv.open("w", newline="") as handle:
@@ -337,20 +379,6 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
                         f"{row.wall_time_s:.3f}",
                     ]
                 )
-    if args.json:
-        _emit_json(
-            {
-                "slope_deg": args.slope,
-                "baseline": baseline,
-                "sign": -1 if args.negative else 1,
-                "gear": args.gear,
-                "vy_max_mps": args.vy_max,
-                "resolution_mps": args.resolution,
-                "rows": [row.to_dict() for row in rows],
-            }
-        )
-        return EXIT_OK
-    print(format_sensitivity(rows, args.vy_max, baseline))
     return EXIT_OK
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from uavland.cli import EXIT_BAD_INPUT, EXIT_OK, main
+from uavland.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_UNSAFE, main
 
 # At 10 deg the paper's UAV in uavland overturns between 3.0 and 3.3 m/s up the slope (see
 # docs/boundary.rst); a 0.01 m/s search over that range is eight landings.
@@ -54,8 +54,10 @@ def test_boundary_json_resume_and_outputs(
     assert main(["envelope", "query", str(env), "--slope", "10", "--vy", "3.01", "--json"]) == 0
     q = _last_json(capsys.readouterr().out)
     assert q["safe"] is True and q["margin_mps"] > 0.0
+    # UNSAFE is a verdict with its own exit status, for scripts to branch on
     assert (
-        main(["envelope", "query", str(tmp_path / "env.json"), "--slope", "10", "--vy", "3.3"]) == 0
+        main(["envelope", "query", str(tmp_path / "env.json"), "--slope", "10", "--vy", "3.3"])
+        == EXIT_UNSAFE
     )
     assert "UNSAFE" in capsys.readouterr().out
 

@@ -18,7 +18,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from uavland._status import EXIT_OK, exit_status
+from uavland._outputs import check_output, plot_formats
+from uavland._status import EXIT_FAILED, EXIT_OK, EXIT_UNSAFE, exit_status
 from uavland.constants import DEFAULT_DT
 
 
@@ -106,6 +107,15 @@ def _boundary(args: argparse.Namespace) -> int:
         raise ParameterError("--samples", f"needs --mode monte-carlo, got --mode {args.mode}")
     if args.uncertain and args.mode != "monte-carlo":
         raise ParameterError("--uncertain", f"needs --mode monte-carlo, got --mode {args.mode}")
+    if args.envelope and args.mode != "search":
+        raise ParameterError("--envelope", "is built from a boundary search (--mode search)")
+    # Every output is checked before the sweep: a bad path is exit 2, not a traceback after it.
+    if args.csv:
+        check_output(args.csv, "--csv")
+    if args.plot:
+        check_output(args.plot, "--plot", plot_formats())
+    if args.envelope:
+        check_output(args.envelope, "--envelope", (".json",))
     common: dict[str, Any] = {
         "vz": args.vz,
         "gear": args.gear,
@@ -162,20 +172,12 @@ def _boundary(args: argparse.Namespace) -> int:
         )
         payload = {"boundaries": _majority_boundaries(result), **result.to_dict()}
     stats = result.stats
-    if args.csv:
-        result.to_csv(args.csv)
-    if args.plot:
-        result.plot(args.plot)
-    if args.envelope:
-        if args.mode != "search":
-            raise ParameterError("--envelope", "is built from a boundary search (--mode search)")
-        result.envelope().save(args.envelope)
     summary = stats.summary() + (f" (store {args.db})" if args.db else "")
+    # The table goes to stdout (and is in the store) before any optional file is written.
     if args.json:
         print(summary, file=sys.stderr)
         _emit_json(payload)
-        return EXIT_OK
-    if args.mode == "search":
+    elif args.mode == "search":
         print(result.format_table())
     elif args.mode == "grid":
         for b in payload["boundaries"]:
@@ -188,10 +190,35 @@ def _boundary(args: argparse.Namespace) -> int:
                     f"{c['p_stable']:.3f} [{c['ci95_low']:.3f}, {c['ci95_high']:.3f}] "
                     f"({c['n_valid']} samples)"
                 )
-    for name, path in (("csv", args.csv), ("plot", args.plot), ("envelope", args.envelope)):
-        if path:
-            print(f"{name}: {path}")
-    print(summary)
+    sys.stdout.flush()
+    if args.csv:
+        result.to_csv(args.csv)
+    if args.plot:
+        result.plot(args.plot)
+    if args.envelope:
+        result.envelope().save(args.envelope)
+    if not args.json:
+        for name, path in (("csv", args.csv), ("plot", args.plot), ("envelope", args.envelope)):
+            if path:
+                print(f"{name}: {path}")
+        print(summary)
+    from uavland.sweep.landing import ERROR, TIMEOUT
+
+    failed = {
+        outcome: stats.ran[outcome] + stats.reused[outcome]
+        for outcome in (ERROR, TIMEOUT)
+        if stats.ran[outcome] + stats.reused[outcome]
+    }
+    if failed:
+        # A sweep with failed tasks is failed work: its boundary may miss a transition.
+        counts = ", ".join(f"{n} {outcome}" for outcome, n in failed.items())
+        print(
+            f"uavland: failed: {counts} of {stats.n_ran + stats.n_reused} tasks; the boundary "
+            "may be wrong near them (the messages are in the log above and in the store; "
+            "rerun with --retry-failed to run them again)",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     return EXIT_OK
 
 
@@ -202,6 +229,7 @@ def cmd_envelope_build(args: argparse.Namespace) -> int:
 
     if not Path(args.db).is_file():
         raise ParameterError("--db", f"no such results store: {str(args.db)!r}")
+    check_output(args.out, "--out", (".json",))
     env = LandingEnvelope.from_store(args.db, args.family, mirror=not args.no_mirror)
     env.save(args.out)
     payload = {"envelope": str(args.out), **env.to_dict()}
@@ -221,14 +249,15 @@ def cmd_envelope_query(args: argparse.Namespace) -> int:
 
     env = LandingEnvelope.load(args.envelope)
     answer = env.query(args.slope, args.vy)
+    status = EXIT_OK if answer.safe else EXIT_UNSAFE
     if args.json:
         _emit_json(answer.to_dict())
-        return EXIT_OK
+        return status
     margin = "-" if answer.margin_mps is None else f"{answer.margin_mps:+.3f} m/s"
     verdict = "SAFE" if answer.safe else "UNSAFE"
     print(f"{verdict}: slope {args.slope:g} deg, vy {args.vy:+g} m/s; margin {margin}")
     print(f"  {answer.reason}")
-    return EXIT_OK
+    return status
 
 
 def add_commands(sub: Any) -> None:
