@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -281,6 +282,68 @@ class _Packer:
 #: a unit quaternion whose components were rounded to four decimals is off by up to about
 #: 4e-4; an all-zero or a doubled quaternion is no orientation and is refused.
 INPUT_QUATERNION_NORM2_TOLERANCE = 1e-3
+
+
+#: A run is refused when its log would take more than this share of the machine's memory:
+#: the rest is for the interpreter, Pinocchio and the other processes of a sweep.
+LOG_MEMORY_SHARE = 0.5
+#: A run is refused beyond this many steps: about a day at this engine's 7 us a step, so a
+#: duration typed in the wrong unit (or 1e9 s) is an error at once, not a day-long wait.
+MAX_STEPS = 10_000_000_000
+
+
+def machine_memory_bytes() -> int:
+    """This machine's physical memory [bytes] (Linux ``sysconf``; 16 GiB where unknown)."""
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - not POSIX
+        return 16 * 2**30
+
+
+def log_sample_bytes(nq: int, nv: int, n_contacts: int, n_absorbers: int, n_servos: int) -> int:
+    """Bytes of one logged sample of a run (the arrays :meth:`Simulation.run` allocates)."""
+    per_contact = K.C_WIDTH + 3 + CS.STATE_WIDTH
+    floats = 1 + nq + nv + n_contacts * per_contact + n_absorbers * K.A_WIDTH + K.E_WIDTH
+    return 8 * (floats + 2 * n_servos)
+
+
+def check_run_size(duration: float, dt: float, log_period: float, sample_bytes: int) -> None:
+    """Refuse a run whose step count or log is absurd, before anything is allocated.
+
+    Args:
+        duration: Simulated time [s].
+        dt: Time step [s].
+        log_period: Time between logged samples [s].
+        sample_bytes: Bytes of one logged sample (:func:`log_sample_bytes`).
+
+    Raises:
+        ParameterError: More than :data:`MAX_STEPS` steps, or a log larger than
+            :data:`LOG_MEMORY_SHARE` of this machine's memory; the message gives the figure.
+    """
+    steps = duration / dt
+    if steps > MAX_STEPS:
+        raise ParameterError(
+            "duration",
+            f"{duration:g} s at dt = {dt:g} s is {steps:.3g} steps, more than the {MAX_STEPS:.0e} "
+            "allowed (about a day of computing); shorten the run",
+        )
+    need = (duration / log_period + 2) * sample_bytes
+    have = LOG_MEMORY_SHARE * machine_memory_bytes()
+    if need > have:
+        raise ParameterError(
+            "duration",
+            f"{duration:g} s logged every {log_period:g} s needs {_bytes(need)} of memory, more "
+            f"than {LOG_MEMORY_SHARE:.0%} of this machine's {_bytes(machine_memory_bytes())}; "
+            "shorten the run or lower the log rate",
+        )
+
+
+def _bytes(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if n < 1024.0 or unit == "TiB":
+            return f"{n:.3g} {unit}"
+        n /= 1024.0
+    return f"{n:.3g} TiB"  # pragma: no cover - the loop returns
 
 
 class Simulation:
@@ -828,8 +891,15 @@ class Simulation:
                 "vehicle, or continue from a State of an earlier run (Trajectory.state), which "
                 "carries the footpads' contact"
             )
-        n_log = n_steps // log_every + 2
         nc, na = self.n_contacts, self.n_absorbers
+        ns = len(self.servo_idx)
+        check_run_size(
+            duration,
+            dt,
+            log_every * dt,
+            log_sample_bytes(self.model.nq, self.model.nv, nc, na, ns),
+        )
+        n_log = n_steps // log_every + 2
         log_t = np.empty(n_log)
         log_q = np.empty((n_log, self.model.nq))
         log_v = np.empty((n_log, self.model.nv))
@@ -838,7 +908,6 @@ class Simulation:
         log_e = np.empty((n_log, K.E_WIDTH))
         log_p = np.empty((n_log, nc, 3))
         log_cs = np.empty((n_log, nc, CS.STATE_WIDTH))
-        ns = len(self.servo_idx)
         log_st = np.empty((n_log, ns))
         log_sg = np.empty((n_log, ns))
         if controller is not None and ns == 0:

@@ -72,6 +72,40 @@ def _rotate(quat: NDArray[np.float64], vec: NDArray[np.float64]) -> NDArray[np.f
     return vec + w * t + np.cross(u, t)
 
 
+#: Arrays of a trajectory file that are per footpad, not per sample.
+_PER_FOOTPAD = ("contact_peaks", "touchdown_time")
+
+
+def _check_samples(arrays: dict[str, NDArray[Any]], path: Path) -> None:
+    """Refuse a trajectory file whose arrays disagree on the samples, or hold no state.
+
+    Raises:
+        ParameterError: No samples, a per-sample array of another length (a truncated or
+            edited file), or a non-finite time or configuration (a page of it would show
+            nothing, silently).
+    """
+    where = str(path)
+    if "time" not in arrays or "q" not in arrays:
+        raise ParameterError(where, "is not a uavland trajectory: no time or q array")
+    n = len(arrays["time"])
+    if n == 0:
+        raise ParameterError(where, "holds no samples")
+    for name, values in arrays.items():
+        if name not in _PER_FOOTPAD and np.ndim(values) and len(values) != n:
+            raise ParameterError(
+                where,
+                f"is damaged: {name} has {len(values)} samples, time has {n} (truncated?)",
+            )
+    for name in ("time", "q"):
+        bad = np.argwhere(~np.isfinite(np.asarray(arrays[name], dtype=float)))
+        if bad.size:
+            raise ParameterError(
+                where,
+                f"is damaged: {name} is not finite at sample {int(bad[0][0])} of {n} "
+                f"({name}{list(map(int, bad[0]))} = {arrays[name][tuple(bad[0])]})",
+            )
+
+
 class Trajectory:
     """Logged samples of one simulation run (build with :meth:`Simulation.run`)."""
 
@@ -376,6 +410,7 @@ class Trajectory:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files if k != "meta"}
             meta = json.loads(str(data["meta"])) if "meta" in data.files else {}
+        _check_samples(arrays, path)
         return cls(arrays, meta)
 
     def to_csv(self, path: str | Path) -> Path:

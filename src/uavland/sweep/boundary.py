@@ -595,11 +595,12 @@ def slopes_from_spec(text: str) -> list[float]:
             values = [float(p) for p in text.split(",") if p.strip()]
             if not values:
                 raise ValueError
-            return check_slopes(values)
     except ValueError:
         raise ParameterError(
             "--slopes", f"must be START:STOP:STEP or A,B,C in degrees, got {text!r}"
         ) from None
+    if ":" not in text:
+        return check_slopes(values)  # its own message: which slope, and the range allowed
     if not (math.isfinite(step) and step > 0.0) or not (math.isfinite(start) and stop >= start):
         raise ParameterError(
             "--slopes", f"needs STEP > 0 and STOP >= START [deg], got {text!r} (e.g. 0:20:0.5)"

@@ -30,7 +30,16 @@ def _emit_json(payload: dict[str, Any]) -> None:
 def _logging(quiet: bool) -> None:
     """Send the sweep's log to stderr (warnings only when quiet)."""
     logger = logging.getLogger("uavland.sweep")
-    if not any(getattr(h, "_uavland_cli", False) for h in logger.handlers):
+    ours = [
+        h
+        for h in logger.handlers
+        if getattr(h, "_uavland_cli", False) and isinstance(h, logging.StreamHandler)
+    ]
+    if ours:
+        # This command's stderr, not that of an earlier command in the same process (set, not
+        # setStream: that flushes the old stream, which may be closed).
+        ours[0].stream = sys.stderr
+    else:
         handler = logging.StreamHandler(sys.stderr)
         handler.setFormatter(logging.Formatter("uavland: %(message)s"))
         handler._uavland_cli = True  # type: ignore[attr-defined]
@@ -415,10 +424,15 @@ def cmd_store_check(args: argparse.Namespace) -> int:
     if report.healthy:
         print("healthy")
         return EXIT_OK
+    damaged = bool(report.integrity or report.unreadable or report.table_rows != report.read)
     print(
         f"problems found: 'uavland store repair {shlex.quote(str(args.file))}' saves the "
-        f"{report.valid} valid rows into a fresh store (a sweep would also compute the invalid "
-        "rows again, but refuses a damaged file)"
+        f"{report.valid} valid rows into a fresh store"
+        + (
+            " (a sweep refuses the file as it is)"
+            if damaged
+            else f" (a sweep would also compute the {invalid} invalid rows again)"
+        )
     )
     return EXIT_FAILED
 

@@ -321,7 +321,22 @@ class LandingEnvelope:
             raise ParameterError("envelope", f"no such file: {str(path)!r}") from None
         except json.JSONDecodeError as exc:
             raise ParameterError("envelope", f"{str(path)!r} is not JSON: {exc}") from None
-        return cls.from_dict(data)
+        except UnicodeDecodeError:
+            raise ParameterError(
+                "envelope", f"{str(path)!r} is not an envelope (not text: a binary file?)"
+            ) from None
+        except OSError as exc:
+            raise ParameterError("envelope", f"cannot read {str(path)!r}: {exc.strerror}") from None
+        try:
+            return cls.from_dict(data)
+        except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+            if isinstance(exc, ParameterError):
+                raise
+            raise ParameterError(
+                "envelope",
+                f"{str(path)!r} is JSON but not an envelope written by uavland "
+                f"({type(exc).__name__}: {exc})",
+            ) from None
 
 
 def _meta(settings: Mapping[str, Any], family: str, source: str) -> dict[str, Any]:

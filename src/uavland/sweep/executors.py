@@ -236,7 +236,7 @@ class DaskExecutor(SweepExecutor):
         if scheduler:
             try:
                 self.client = Client(scheduler, timeout="10s")
-            except (OSError, TimeoutError) as exc:
+            except (OSError, TimeoutError, ValueError) as exc:  # ValueError: no port, ...
                 raise ParameterError(
                     "--scheduler", f"cannot reach {scheduler!r}: {type(exc).__name__}: {exc}"
                 ) from exc

@@ -175,6 +175,21 @@ def _cells(
     return cells
 
 
+#: A map of more landings than this is refused before any is run: about three days on two
+#: cores at a landing's typical 50 ms (benchmarks/bench_boundary.py).
+MAX_SIMULATIONS = 10_000_000
+
+
+def check_simulation_count(n: int, option: str, what: str) -> None:
+    """Refuse a map of more than :data:`MAX_SIMULATIONS` landings (``what``: how it is made)."""
+    if n > MAX_SIMULATIONS:
+        raise ParameterError(
+            option,
+            f"{what} is {n:.3g} landings, more than the {MAX_SIMULATIONS:.0e} allowed (about "
+            "three days on two cores); use a coarser grid",
+        )
+
+
 def stability_grid(
     vehicle: Vehicle | VehicleParams | Mapping[str, Any] | None = None,
     slopes_deg: ArrayLike | None = None,
@@ -205,6 +220,9 @@ def stability_grid(
     """
     slopes = slope_list(slopes_deg)
     vys = speeds_from(grid_speeds(-15.0, 15.0, 0.25) if vys_mps is None else vys_mps)
+    check_simulation_count(
+        len(slopes) * len(vys), "--vy-step", f"{len(slopes)} slopes x {len(vys)} speeds"
+    )
     proto = prototype_task(
         vehicle=vehicle,
         physics=physics,
@@ -556,6 +574,11 @@ def stability_probability(
         _path(name)
     slopes = slope_list(range(0, 21, 5) if slopes_deg is None else slopes_deg)
     vys = speeds_from(grid_speeds(-15.0, 15.0, 1.0) if vys_mps is None else vys_mps)
+    check_simulation_count(
+        len(slopes) * len(vys) * int(samples),
+        "--samples",
+        f"{len(slopes)} slopes x {len(vys)} speeds x {int(samples)} samples",
+    )
     rng = np.random.default_rng(int(seed))
     draws = {name: d.sample(rng, int(samples)) for name, d in dists.items()}
     base = prototype_task(

@@ -41,9 +41,15 @@ from uavland.errors import (
     StableStepWarning,
 )
 from uavland.physics import Physics
-from uavland.simulation import DEFAULT_DT
+from uavland.simulation import (
+    DEFAULT_DT,
+    check_run_size,
+    log_sample_bytes,
+    steps_per_period,
+)
 from uavland.sweep.landing import (
     BEYOND_LIMIT,
+    CHECK_RATE_HZ,
     DIVERGED,
     DURATION_S,
     ERROR,
@@ -55,7 +61,7 @@ from uavland.sweep.landing import (
     simulate_landing,
 )
 from uavland.vehicle.model import Vehicle
-from uavland.vehicle.params import VehicleParams
+from uavland.vehicle.params import N_LEGS, VehicleParams
 
 log = logging.getLogger("uavland.sweep")
 
@@ -275,6 +281,14 @@ class LandingTask(_Keyed):
             raise ParameterError("dt", f"must be in (0, 0.01] [s], got {self.dt!r}")
         if self.duration <= 0.0:
             raise ParameterError("duration", f"must be > 0 [s], got {self.duration!r}")
+        # An absurd duration is refused here, in the driver, not by every task in a worker:
+        # the log of a landing of the adaptive gear (per leg 4 joints, 3 servos, 1 absorber).
+        check_run_size(
+            self.duration,
+            self.dt,
+            steps_per_period("log_rate", CHECK_RATE_HZ, self.dt) * self.dt,
+            log_sample_bytes(7 + 4 * N_LEGS, 6 + 4 * N_LEGS, N_LEGS, N_LEGS, 3 * N_LEGS),
+        )
         if not self.vehicle_json:
             object.__setattr__(self, "vehicle_json", canonical_json(vehicle_params_dict(None)))
         if not self.physics_json:

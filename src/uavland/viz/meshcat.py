@@ -131,6 +131,8 @@ def load_trajectory(path: str | os.PathLike[str]) -> Trajectory:
         raise ParameterError(str(p), "no such file (expected a trajectory .npz)")
     try:
         trajectory = Trajectory.load(p)
+    except ParameterError:
+        raise  # names the file and what is wrong with it
     except Exception as exc:  # any unreadable file: numpy raises OSError, ValueError, ...
         raise ParameterError(
             str(p), f"is not a uavland trajectory (.npz of Trajectory.save): {exc}"
