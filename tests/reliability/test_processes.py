@@ -51,7 +51,7 @@ def _group(pgid: int) -> list[int]:
     return pids
 
 
-def _start(args: list[str], cwd: Path) -> subprocess.Popen[bytes]:
+def _start(args: list[str], cwd: Path, processes: int = POOL_PROCESSES) -> subprocess.Popen[bytes]:
     proc = subprocess.Popen(
         COMMAND + args,
         cwd=cwd,
@@ -60,7 +60,7 @@ def _start(args: list[str], cwd: Path) -> subprocess.Popen[bytes]:
         start_new_session=True,
     )
     deadline = time.monotonic() + START_WITHIN_S
-    while len(_group(proc.pid)) < POOL_PROCESSES:
+    while len(_group(proc.pid)) < processes:
         if proc.poll() is not None or time.monotonic() > deadline:
             _, err = proc.communicate(timeout=10)
             pytest.fail(f"the workers did not start: {err.decode()[-2000:]}")
@@ -121,6 +121,18 @@ def test_sensitivity_sigterm_is_an_interruption(tmp_path: Path) -> None:
         code, err, _ = _ended(proc)
         assert code == 128 + signal.SIGTERM, err
         assert "interrupted by SIGTERM" in err and "Traceback" not in err, err
+    finally:
+        _kill_group(proc.pid)
+
+
+def test_dask_local_cluster_workers_end_with_their_driver(tmp_path: Path) -> None:
+    pytest.importorskip("dask.distributed")
+    # driver, resource tracker and the two worker processes of the LocalCluster
+    proc = _start([*BOUNDARY, "--executor", "dask"], tmp_path, processes=4)
+    try:
+        os.kill(proc.pid, signal.SIGKILL)
+        code, _err, _ = _ended(proc)
+        assert code == -signal.SIGKILL
     finally:
         _kill_group(proc.pid)
 
