@@ -141,10 +141,14 @@ class ForeignStoreError(StoreError):
     """
 
     def __init__(self, path: str, why: str, field: str = "--db") -> None:
+        advice = (
+            f". Give {field} a new file name (it is created) or an existing results store"
+            if field == "--db"
+            else ""
+        )
         super().__init__(
             path,
-            f"{path!r} is not a uavland results store ({why}); it was left untouched. Give "
-            f"{field} a new file name (it is created) or an existing results store",
+            f"{path!r} is not a uavland results store ({why}); it was left untouched{advice}",
             field,
         )
         self.why = why

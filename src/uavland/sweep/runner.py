@@ -16,11 +16,19 @@ that dies is replaced, and the tasks it had in flight are rerun one at a time, s
 that kills its worker (twice: :data:`MAX_WORKER_DEATHS`) is recorded as an ``error`` and the
 others complete. At most ``max_in_flight``
 tasks are out at once (two per worker), which bounds what a killed driver loses.
+
+Several drivers can share one store and split the work: before a task is submitted its lease
+is taken (:meth:`~uavland.sweep.store.ResultStore.claim`, in the transaction that checks the
+store has no result for it yet). A task leased by another live driver waits: the runner polls
+its lease every :data:`LEASE_POLL_S` and, once that driver has stored the result, reads it from
+the store (counted as reused, so the answers are the same as one driver's); if that driver
+died (or its lease expired) the task's lease is taken over and the task run here.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import heapq
 import itertools
 import logging
@@ -35,7 +43,7 @@ from uavland.errors import ParameterError
 from uavland.sweep.executors import SweepExecutor
 from uavland.sweep.landing import ERROR, FAILED, TIMEOUT
 from uavland.sweep.progress import Progress
-from uavland.sweep.store import ResultStore
+from uavland.sweep.store import Claim, ResultStore
 from uavland.sweep.tasks import Result, Task
 
 log = logging.getLogger("uavland.sweep")
@@ -48,6 +56,9 @@ Search = Generator[Sequence[Task], Mapping[str, Result], T]
 MAX_WORKER_DEATHS = 2
 #: Default wall-clock budget of one task [s]: a 2.2 s landing takes well under 1 s.
 DEFAULT_TIMEOUT_S = 120.0
+#: How often the leases of tasks another driver holds are looked at again [s]: the delay
+#: before this driver reads their results, or takes over the tasks of a driver that died.
+LEASE_POLL_S = 0.25
 
 
 @dataclass(slots=True)
@@ -58,6 +69,8 @@ class RunStats:
         ran: Results computed in this sweep, by outcome.
         reused: Results taken from the store, by outcome.
         retried: Failed results run again (``retry_failed``).
+        from_other_drivers: Of ``reused``, results another driver on the same store computed
+            while this one waited for them.
         worker_deaths: Times the executor lost a worker.
         wall_time_s: Wall time of the sweep [s] (the executor's start-up excluded).
         task_time_s: Sum of the tasks' own wall times [s].
@@ -66,6 +79,7 @@ class RunStats:
     ran: Counter[str] = field(default_factory=Counter)
     reused: Counter[str] = field(default_factory=Counter)
     retried: int = 0
+    from_other_drivers: int = 0
     worker_deaths: int = 0
     wall_time_s: float = 0.0
     task_time_s: float = 0.0
@@ -89,6 +103,7 @@ class RunStats:
             "ran_by_outcome": dict(sorted(self.ran.items())),
             "reused_by_outcome": dict(sorted(self.reused.items())),
             "retried": self.retried,
+            "from_other_drivers": self.from_other_drivers,
             "worker_deaths": self.worker_deaths,
             "wall_time_s": self.wall_time_s,
             "task_time_s": self.task_time_s,
@@ -107,6 +122,8 @@ class RunStats:
         )
         if self.retried:
             text += f"; retried {self.retried} failed"
+        if self.from_other_drivers:
+            text += f"; {self.from_other_drivers} computed by another driver on the store"
         if self.worker_deaths:
             text += f"; {self.worker_deaths} worker deaths"
         return text
@@ -148,6 +165,9 @@ class Runner:
         self.stats = RunStats()
         self.results: dict[str, Result] = {}
         self._retried: set[str] = set()
+        # keys whose stored failure is being retried -> its attempts (a result with more
+        # attempts is the retry's, by this driver or another)
+        self._stale: dict[str, int] = {}
 
     # ----------------------------------------------------------------------- public
     def map(self, tasks: Iterable[Task]) -> dict[str, Result]:
@@ -162,11 +182,21 @@ class Runner:
     def drive(self, searches: Sequence[Search[T]]) -> list[T]:
         """Run searches to their ends; their answers, in order."""
         start = time.perf_counter()
+        store = self.store
+        discarded = set(store.discarded) if store is not None else set()
         try:
-            return self._drive(list(searches))
+            with store.leasing() if store is not None else contextlib.nullcontext():
+                return self._drive(list(searches))
         finally:
             self.stats.wall_time_s += time.perf_counter() - start
             self.progress.close()
+            if store is not None and set(store.discarded) - discarded:
+                log.warning(
+                    "discarded %d rows of the store %s that do not parse or hold an invalid "
+                    "outcome: they counted as missing and were computed again",
+                    len(set(store.discarded) - discarded),
+                    store.path,
+                )
 
     # ---------------------------------------------------------------------- internals
     def _drive(self, searches: list[Search[T]]) -> list[T]:
@@ -222,12 +252,41 @@ class Runner:
                     ready.append((i, {k: self.results[k] for k in asked[i]}))
 
         suspects: deque[str] = deque()  # in flight when a worker died: rerun one at a time
+        # leased by another live driver: key -> its place in the queue, where it goes back
+        # every LEASE_POLL_S to be claimed again
+        waiting: dict[str, tuple[int, int]] = {}
+        polled = time.perf_counter()
+
+        def start(picked: list[tuple[int, int, str]]) -> None:
+            """Claim tasks: submit the granted, resolve the done, set the busy waiting."""
+            claim = self._claim([key for _, _, key in picked])
+            for key, result in claim.done.items():
+                self._reuse(result)
+                resolve(key, result)
+            busy = set(claim.busy)
+            for priority, n, key in picked:
+                if key in busy:
+                    waiting[key] = (priority, n)
+            for key in claim.granted:
+                in_flight[self.executor.submit(tasks[key], self.timeout)] = (
+                    key,
+                    time.perf_counter(),
+                )
 
         while True:
             while ready:
                 advance(*ready.popleft())
-            if not queue and not in_flight and not suspects:
+            if not queue and not in_flight and not suspects and not waiting:
                 break
+            if waiting:
+                idle = not in_flight and not queue and not suspects
+                if idle:  # only tasks of other drivers are left: wait for them
+                    time.sleep(max(0.0, LEASE_POLL_S - (time.perf_counter() - polled)))
+                if idle or time.perf_counter() - polled >= LEASE_POLL_S:
+                    polled = time.perf_counter()
+                    for key, (priority, n) in waiting.items():
+                        heapq.heappush(queue, (priority, n, key))
+                    waiting.clear()
             if suspects:
                 # Alone on the pool, a suspect either finishes (it was innocent) or kills its
                 # worker again (it is the culprit), never taking others down with it.
@@ -239,12 +298,15 @@ class Runner:
                     )
             else:
                 while queue and len(in_flight) < self.max_in_flight:
-                    _, _, key = heapq.heappop(queue)
-                    in_flight[self.executor.submit(tasks[key], self.timeout)] = (
-                        key,
-                        time.perf_counter(),
-                    )
-            done, _ = cf.wait(list(in_flight), timeout=1.0, return_when=cf.FIRST_COMPLETED)
+                    free = self.max_in_flight - len(in_flight)
+                    start([heapq.heappop(queue) for _ in range(min(free, len(queue)))])
+            if not in_flight:
+                continue  # every task left is another driver's, or a search is ready
+            done, _ = cf.wait(
+                list(in_flight),
+                timeout=LEASE_POLL_S if waiting else 1.0,
+                return_when=cf.FIRST_COMPLETED,
+            )
             broken = False
             for future in done:
                 key, _ = in_flight.pop(future)
@@ -285,11 +347,24 @@ class Runner:
         for key, result in self.store.get_many(keys).items():
             if result.outcome in FAILED and self.retry_failed and key not in self._retried:
                 self._retried.add(key)
+                self._stale[key] = result.attempts
                 self.stats.retried += 1
                 continue
             self.results[key] = result
             self.stats.reused[result.outcome] += 1
             self.progress.done(result.outcome, reused=True)
+
+    def _claim(self, keys: list[str]) -> Claim:
+        """Take the leases of some tasks before they are submitted (all, without a store)."""
+        if self.store is None:
+            return Claim(granted=keys, done={}, busy=[])
+        return self.store.claim(keys, self._stale)
+
+    def _reuse(self, result: Result) -> None:
+        """A result another driver on the store computed while this one waited."""
+        self.stats.reused[result.outcome] += 1
+        self.stats.from_other_drivers += 1
+        self.progress.done(result.outcome, reused=True)
 
     def _record(self, task: Task, result: Result) -> None:
         if task.key in self._retried and self.store is not None:
@@ -369,4 +444,4 @@ class Runner:
             self._requeue_after_restart(in_flight, queue, order)
 
 
-__all__ = ["DEFAULT_TIMEOUT_S", "MAX_WORKER_DEATHS", "RunStats", "Runner", "Search"]
+__all__ = ["DEFAULT_TIMEOUT_S", "LEASE_POLL_S", "MAX_WORKER_DEATHS", "RunStats", "Runner", "Search"]
