@@ -359,3 +359,32 @@ def format_sensitivity(
         extra = ", ".join(f"{k} = {v:g}" for k, v in row.adjusted.items())
         lines.append(f"{name:<28}{value:>12}{found:>18}  {extra}".rstrip())
     return "\n".join(lines)
+
+
+def sensitivity_dataframe(rows: Sequence[SensitivityRow]) -> Any:
+    """The rows of :func:`boundary_sensitivity` as a :class:`pandas.DataFrame`.
+
+    One row per variation, in the given order: ``parameter`` (None for the baseline),
+    ``value``, ``boundary_mps`` (NaN when nothing overturned up to ``vy_max``),
+    ``wall_time_s``, and one column ``adjusted_<group.field>`` per parameter that a
+    variation changed with it (NaN in the rows that did not). ``pip install 'uavland[data]'``.
+
+    Raises:
+        ParameterError: pandas is not installed.
+    """
+    from uavland._optional import import_pandas
+
+    pd = import_pandas("sensitivity_dataframe")
+    adjusted = sorted({name for row in rows for name in row.adjusted})
+    records = [
+        {
+            "parameter": row.parameter,
+            "value": math.nan if row.value is None else float(row.value),
+            "boundary_mps": math.nan if row.boundary_mps is None else float(row.boundary_mps),
+            "wall_time_s": float(row.wall_time_s),
+            **{f"adjusted_{name}": float(row.adjusted.get(name, math.nan)) for name in adjusted},
+        }
+        for row in rows
+    ]
+    columns = ["parameter", "value", "boundary_mps", "wall_time_s"]
+    return pd.DataFrame(records, columns=columns + [f"adjusted_{n}" for n in adjusted])

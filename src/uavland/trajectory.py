@@ -11,6 +11,13 @@ Servo logs (runs of this version): ``servo_torque`` [N m] is the torque each ser
 Energy budget: ``kinetic + potential + contact_elastic + absorber_elastic + dissipated -
 servo_work`` is constant in exact arithmetic; ``energy_balance_error`` is its drift from the
 start, the integrator's error (first order in dt).
+
+Data out: :meth:`Trajectory.columns` names every logged and derived series with its unit in
+the name (``normal_force_leg1_n``, ``q_leg1_knee_rad``, ...); :meth:`Trajectory.to_dataframe`
+gives them as a pandas DataFrame, :meth:`Trajectory.to_parquet` and
+``Trajectory.to_csv(path, full=True)`` write that frame (pandas and pyarrow are the ``data``
+extra: ``pip install 'uavland[data]'``). ``to_csv(path)`` alone keeps writing the 14-odd
+summary columns of earlier versions, which scripts read.
 """
 
 from __future__ import annotations
@@ -157,6 +164,18 @@ class Trajectory:
             "total_mass_kg": sim.vehicle.total_mass,
             "footpads": [f.name for f in sim.vehicle.footpads],
             "joint_names": list(sim.model.names[2:]),
+            # every joint of the logged q and v (the root's too): name, Pinocchio type, nq, nv
+            "joints": [
+                [
+                    str(model.names[j]),
+                    model.joints[j].shortname(),
+                    model.joints[j].nq,
+                    model.joints[j].nv,
+                ]
+                for j in range(1, model.njoints)
+            ],
+            "footpad_legs": [int(f.leg) for f in sim.vehicle.footpads],
+            "absorber_legs": [int(a.leg) for a in sim.vehicle.absorbers],
             "servo_joints": list(sim.servo_joint_names),
             "nq": int(model.nq),
             "nv": int(model.nv),
@@ -171,6 +190,51 @@ class Trajectory:
         return cls(arrays, meta)
 
     # ------------------------------------------------------------------ raw arrays
+    @property
+    def time(self) -> NDArray[np.float64]:
+        """Sample times [s], (n,)."""
+        return self._a["time"]
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """Configurations, Pinocchio's, (n, nq).
+
+        The base's world position [m] and quaternion (x, y, z, w), then the joints [rad or m]
+        in the order of :attr:`q_names`. The simulation's model's q: with the motors locked,
+        the reduced model's (no motor joints; their angles are ``meta["joint_targets"]``).
+        """
+        return self._a["q"]
+
+    @property
+    def v(self) -> NDArray[np.float64]:
+        """Velocities, Pinocchio's, (n, nv).
+
+        The base's linear [m/s] and angular [rad/s] velocity in the base frame (Pinocchio's
+        free-flyer convention), then the joint rates [rad/s or m/s] in the order of
+        :attr:`v_names`.
+        """
+        return self._a["v"]
+
+    @property
+    def footpad_positions(self) -> NDArray[np.float64]:
+        """World position of each footpad's contact point [m], (n, n_footpads, 3)."""
+        return self._a["footpad_positions"]
+
+    @property
+    def com(self) -> NDArray[np.float64]:
+        """World position of the centre of mass [m], (n, 3)."""
+        return self._a["com"]
+
+    @property
+    def kinetic_energy(self) -> NDArray[np.float64]:
+        """Kinetic energy of the vehicle [J], (n,) (without the servos' armature)."""
+        return self._a["kinetic_energy"]
+
+    @property
+    def potential_energy(self) -> NDArray[np.float64]:
+        """Gravitational potential energy [J], (n,)."""
+        return self._a["potential_energy"]
+
     def __getattr__(self, name: str) -> NDArray[Any]:
         try:
             return self.__dict__["_a"][name]
@@ -390,6 +454,203 @@ class Trajectory:
         budget = self.total_energy + self.dissipated_energy - self.servo_work
         return _ro(budget - budget[0])
 
+    # ------------------------------------------------------------------ data out
+    def _joints(self) -> list[tuple[str, str, int, int]]:
+        """(name, Pinocchio type, nq, nv) of every joint of q and v, the root first."""
+        joints = self.meta.get("joints")
+        if joints:
+            return [(str(n), str(kind), int(nq), int(nv)) for n, kind, nq, nv in joints]
+        # Files of earlier versions: a free-flyer root and one-angle joints, as every vehicle
+        # of those versions had, when the names account for every coordinate.
+        names = [str(n) for n in self.meta.get("joint_names", [])]
+        nq, nv = int(self._a["q"].shape[1]), int(self._a["v"].shape[1])
+        if nq == 7 + len(names) and nv == 6 + len(names):
+            root = [("root_joint", "JointModelFreeFlyer", 7, 6)]
+            return root + [(n, "JointModelRevolute", 1, 1) for n in names]
+        return []
+
+    def _coordinate_names(self) -> tuple[list[str], list[str]]:
+        q_names: list[str] = []
+        v_names: list[str] = []
+        for name, kind, nq, nv in self._joints():
+            if "FreeFlyer" in kind and (nq, nv) == (7, 6):
+                q_names += [f"base_{a}_world_m" for a in "xyz"] + [f"base_q{a}" for a in "xyzw"]
+                v_names += [f"base_v{a}_body_mps" for a in "xyz"]
+                v_names += [f"base_w{a}_body_radps" for a in "xyz"]
+            elif kind.startswith("JointModelR") and (nq, nv) == (1, 1):
+                q_names.append(f"q_{name}_rad")
+                v_names.append(f"v_{name}_radps")
+            elif kind.startswith("JointModelR") and (nq, nv) == (2, 1):  # unbounded revolute
+                q_names += [f"q_{name}_cos", f"q_{name}_sin"]
+                v_names.append(f"v_{name}_radps")
+            elif kind.startswith("JointModelP") and (nq, nv) == (1, 1):  # prismatic
+                q_names.append(f"q_{name}_m")
+                v_names.append(f"v_{name}_mps")
+            elif "Spherical" in kind and (nq, nv) == (4, 3):
+                q_names += [f"q_{name}_q{a}" for a in "xyzw"]
+                v_names += [f"v_{name}_w{a}_radps" for a in "xyz"]
+            else:
+                q_names += [f"q_{name}_{i}" for i in range(nq)]
+                v_names += [f"v_{name}_{i}" for i in range(nv)]
+        nq, nv = int(self._a["q"].shape[1]), int(self._a["v"].shape[1])
+        if len(q_names) != nq or len(v_names) != nv:
+            q_names = [f"q_{i}" for i in range(nq)]
+            v_names = [f"v_{i}" for i in range(nv)]
+        return q_names, v_names
+
+    @property
+    def q_names(self) -> tuple[str, ...]:
+        """A column name for each coordinate of :attr:`q`, with its unit.
+
+        The base: ``base_x_world_m``, ``base_y_world_m``, ``base_z_world_m``, then its
+        quaternion ``base_qx`` .. ``base_qw``; a revolute joint ``q_<joint>_rad``, a prismatic
+        one ``q_<joint>_m`` (joints in Pinocchio's order, ``meta["joints"]``). A file of an
+        earlier version, which did not store the joints' types, is read as a free-flyer root
+        and one-angle joints named by ``meta["joint_names"]`` (true of every vehicle those
+        versions built); ``q_0``, ``q_1``, ... when even that does not fit.
+        """
+        return tuple(self._coordinate_names()[0])
+
+    @property
+    def v_names(self) -> tuple[str, ...]:
+        """A column name for each coordinate of :attr:`v`, with its unit.
+
+        The base: ``base_vx_body_mps`` .. ``base_vz_body_mps`` and ``base_wx_body_radps`` ..
+        ``base_wz_body_radps`` (in the base frame, Pinocchio's convention); a revolute joint
+        ``v_<joint>_radps``, a prismatic one ``v_<joint>_mps``.
+        """
+        return tuple(self._coordinate_names()[1])
+
+    def _legs(self, key: str, count: int) -> list[int]:
+        legs = [int(n) for n in self.meta.get(key, [])]
+        if len(legs) != count or len(set(legs)) != count:
+            legs = list(range(1, count + 1))
+        return legs
+
+    def columns(self) -> dict[str, NDArray[Any]]:
+        """Every series of the trajectory, one per sample, by a column name with its unit.
+
+        In this order (``N`` is the leg of footpad or absorber ``i``, ``meta["footpad_legs"]``
+        and ``meta["absorber_legs"]``, else ``i + 1``):
+
+        * ``time_s``; the state: :attr:`q_names`, then :attr:`v_names`;
+        * the paper's observables: ``roll_paper_deg``, ``vertical_velocity_paper_mps``
+          (positive down), and the centre of mass ``com_{x,y,z}_world_m``;
+        * per footpad: ``contact_active_legN`` (bool), ``penetration_legN_m`` (negative:
+          clearance), ``penetration_rate_legN_mps``, ``normal_force_legN_n`` (the law at the
+          state, :attr:`normal_force`), ``applied_normal_force_legN_n`` (the step's mean),
+          ``friction_force_{x,y,z}_world_legN_n``, ``slip_speed_legN_mps``,
+          ``friction_mode_legN`` (-1 no contact, 0 stick, 1 slide),
+          ``contact_normal_{x,y,z}_world_legN``, ``footpad_{x,y,z}_world_legN_m``;
+        * per absorber: ``stroke_legN_m`` (positive in compression), ``stroke_rate_legN_mps``,
+          ``absorber_force_legN_n``;
+        * per servo (``meta["servo_joints"]``): ``servo_torque_<joint>_nm``,
+          ``servo_target_<joint>_rad``;
+        * the energy budget [J]: ``kinetic_energy_j``, ``potential_energy_j``,
+          ``contact_elastic_energy_j``, ``absorber_elastic_energy_j``, ``dissipated_energy_j``,
+          ``servo_work_j``, ``total_energy_j``, ``energy_balance_error_j``;
+        * ``stability_distance_m``: the paper's eq. 5 (:func:`uavland.stability.stability_history`).
+
+        Returns:
+            Read-only arrays of one value per sample, in that order.
+        """
+        from uavland.stability import stability_history
+
+        out: dict[str, NDArray[Any]] = {"time_s": self.time}
+        q_names, v_names = self._coordinate_names()
+        out.update(zip(q_names, self.q.T, strict=True))
+        out.update(zip(v_names, self.v.T, strict=True))
+        out["roll_paper_deg"] = self.roll_deg
+        out["vertical_velocity_paper_mps"] = self.vertical_velocity
+        out.update(zip((f"com_{a}_world_m" for a in "xyz"), self.com.T, strict=True))
+        contact = self._a["contact"]
+        width = contact.shape[2]
+        per_footpad: list[tuple[str, int | None, Any]] = [
+            ("contact_active_leg{}", K.C_ACTIVE, lambda c: c > 0.5),
+            ("penetration_leg{}_m", K.C_DEPTH, None),
+            ("penetration_rate_leg{}_mps", K.C_RATE, None),
+            ("normal_force_leg{}_n", K.C_FN, None),
+            ("applied_normal_force_leg{}_n", K.C_FNAPP, None),
+            ("friction_force_x_world_leg{}_n", K.C_FTX, None),
+            ("friction_force_y_world_leg{}_n", K.C_FTY, None),
+            ("friction_force_z_world_leg{}_n", K.C_FTZ, None),
+            ("slip_speed_leg{}_mps", K.C_SLIP, None),
+            ("friction_mode_leg{}", K.C_MODE, lambda c: np.rint(c).astype(np.int64)),
+            ("contact_normal_x_world_leg{}", K.C_NX, None),
+            ("contact_normal_y_world_leg{}", K.C_NY, None),
+            ("contact_normal_z_world_leg{}", K.C_NZ, None),
+        ]
+        legs = self._legs("footpad_legs", contact.shape[1])
+        for pattern, slot, convert in per_footpad:
+            if slot is None or slot >= width:  # a file of an earlier, narrower layout
+                continue
+            for i, leg in enumerate(legs):
+                column = contact[:, i, slot]
+                out[pattern.format(leg)] = column if convert is None else convert(column)
+        for a, axis in enumerate("xyz"):
+            for i, leg in enumerate(legs):
+                out[f"footpad_{axis}_world_leg{leg}_m"] = self.footpad_positions[:, i, a]
+        absorber = self._a["absorber"]
+        absorber_legs = self._legs("absorber_legs", absorber.shape[1])
+        for pattern, slot in (
+            ("stroke_leg{}_m", K.A_STROKE),
+            ("stroke_rate_leg{}_mps", K.A_RATE),
+            ("absorber_force_leg{}_n", K.A_FORCE),
+        ):
+            for i, leg in enumerate(absorber_legs):
+                out[pattern.format(leg)] = absorber[:, i, slot]
+        servos = [str(n) for n in self.meta.get("servo_joints", [])]
+        for key, unit in (("servo_torque", "nm"), ("servo_target", "rad")):
+            logged = self._a.get(key)
+            if logged is not None and logged.ndim == 2 and logged.shape[1] == len(servos):
+                for j, name in enumerate(servos):
+                    out[f"{key}_{name}_{unit}"] = logged[:, j]
+        out["kinetic_energy_j"] = self.kinetic_energy
+        out["potential_energy_j"] = self.potential_energy
+        out["contact_elastic_energy_j"] = self.contact_elastic_energy
+        out["absorber_elastic_energy_j"] = self.absorber_elastic_energy
+        out["dissipated_energy_j"] = self.dissipated_energy
+        out["servo_work_j"] = self.servo_work
+        out["total_energy_j"] = self.total_energy
+        out["energy_balance_error_j"] = self.energy_balance_error
+        history = stability_history(self.time, self.footpad_positions, self.com)
+        out["stability_distance_m"] = history.d_min
+        return {name: _ro(np.array(values)) for name, values in out.items()}
+
+    def to_dataframe(self) -> Any:
+        """Every series of :meth:`columns` as a :class:`pandas.DataFrame`, one row per sample.
+
+        ``attrs["meta"]`` holds the trajectory's metadata (:attr:`meta`). Needs pandas
+        (``pip install 'uavland[data]'``).
+
+        Raises:
+            ParameterError: pandas is not installed.
+        """
+        from uavland._optional import import_pandas
+
+        pd = import_pandas("Trajectory.to_dataframe")
+        frame = pd.DataFrame({name: np.array(values) for name, values in self.columns().items()})
+        frame.attrs["meta"] = json.loads(json.dumps(self.meta))
+        return frame
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """Write :meth:`to_dataframe` as a Parquet file (the metadata in the frame's attrs).
+
+        ``pandas.read_parquet(path)`` reads it back, with ``attrs["meta"]``. Needs pandas and
+        pyarrow (``pip install 'uavland[data]'``).
+
+        Raises:
+            ParameterError: pandas or pyarrow is not installed.
+        """
+        from uavland._optional import import_pyarrow
+
+        frame = self.to_dataframe()
+        import_pyarrow("Trajectory.to_parquet")
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        frame.to_parquet(path, engine="pyarrow", index=False)
+        return path
+
     # ------------------------------------------------------------------ I/O
     def save(self, path: str | Path) -> Path:
         """Save as a compressed ``.npz`` (arrays and JSON metadata)."""
@@ -413,10 +674,40 @@ class Trajectory:
         _check_samples(arrays, path)
         return cls(arrays, meta)
 
-    def to_csv(self, path: str | Path) -> Path:
-        """Export the main time series as CSV (one row per sample, SI units)."""
+    def to_csv(self, path: str | Path, *, full: bool = False) -> Path:
+        """Export the time series as CSV, one row per sample, SI units (no pandas needed).
+
+        By default the summary of earlier versions, which scripts read: ``time_s``, the base
+        position ``x_m``, ``y_m``, ``z_m``, ``roll_paper_deg``, ``vertical_velocity_paper_mps``,
+        ``normal_force_<i>_n`` and ``stroke_<i>_m`` per footpad and absorber, ``kinetic_j``,
+        ``potential_j``, ``dissipated_j``, ``energy_balance_error_j`` (9 significant digits).
+        With ``full=True`` every column of :meth:`columns` (the frame of
+        :meth:`to_dataframe`), each value written exactly (the shortest text that reads back
+        to the same float); flags as ``True``/``False``.
+
+        Args:
+            path: The file (its folders are created).
+            full: Write every column instead of the summary.
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
+        if full:
+            columns = self.columns()
+            with path.open("w", newline="") as fh:
+                writer = csv.writer(fh)
+                writer.writerow(list(columns))
+                cells = [
+                    [str(bool(x)) for x in c]
+                    if c.dtype == np.bool_
+                    else (
+                        [str(int(x)) for x in c]
+                        if c.dtype.kind in "iu"
+                        else [repr(float(x)) for x in c]
+                    )
+                    for c in columns.values()
+                ]
+                writer.writerows(zip(*cells, strict=True))
+            return path
         nf = self._a["contact"].shape[1]
         na = self._a["absorber"].shape[1]
         head = ["time_s", "x_m", "y_m", "z_m", "roll_paper_deg", "vertical_velocity_paper_mps"]

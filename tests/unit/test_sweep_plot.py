@@ -18,11 +18,13 @@ def test_boundary_and_grid_plots(tmp_path: Path) -> None:
     kwargs = {"function": "uavland.sweep.synthetic:paper_like", "executor": "inline"}
     table = stability_boundary(slopes_deg=[0.0, 5.0, 12.0, 20.0], progress=False, **kwargs)
     for split in (True, False):
-        path = table.plot(tmp_path / f"fig10_{split}.png", split=split)
+        path = tmp_path / f"fig10_{split}.png"
+        table.plot(path, split=split)
         assert path.read_bytes()[:4] == PNG
     grid = stability_grid(slopes_deg=[0.0, 10.0], vys_mps=[-12.0, -1.0, 1.0, 2.0], **kwargs)
     assert grid.outcomes[1][0] == "excluded"
-    assert grid.plot(tmp_path / "grid.png").read_bytes()[:4] == PNG
+    grid.plot(tmp_path / "grid.png")
+    assert (tmp_path / "grid.png").read_bytes()[:4] == PNG
 
 
 def test_probability_plot(tmp_path: Path) -> None:
@@ -36,4 +38,5 @@ def test_probability_plot(tmp_path: Path) -> None:
         duration=0.6,
     )
     assert pmap.n_valid.tolist() == [[2, 2]]
-    assert pmap.plot(tmp_path / "p.png").read_bytes()[:4] == PNG
+    pmap.plot(tmp_path / "p.png")
+    assert (tmp_path / "p.png").read_bytes()[:4] == PNG
