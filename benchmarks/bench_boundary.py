@@ -1,35 +1,37 @@
 #!/usr/bin/env python
-"""The paper's stability map at scale: wall time, simulations, 1 process against all cores.
+"""The paper's stability map at scale: wall time, landings, profile, checks of its shortcuts.
 
-Run: ``python benchmarks/bench_boundary.py [--json] [--quick] [--slopes 0:20:0.5]``.
+Run: ``python benchmarks/bench_boundary.py [--json] [--quick] [--strict] [--slopes 0:20:0.5]``.
 
-Measured, one after the other (never side by side: the machine has two cores):
+Measured one after the other (never side by side: the machine has two cores):
 
 A. **The paper's map** (section 4.3, Figure 10): slopes 0 to 20 deg by 0.5 deg, vy from -15
-   to 15 m/s (both signs), resolution 1 mm/s, the adaptive gear at 1.5 m/s descent, with the
-   default executor (local processes, one per core) and a fresh results store. Target: at most
-   5 minutes, executor start-up included.
-B. **1 process against all cores**, side by side on the same work: the map's slopes every
-   ``--subset-step`` deg (2.5 by default), once with one worker process and once with the
-   default executor, each with a fresh store: simulations, wall time, wall time per
-   simulation, the tasks' own time per simulation, speed-up.
-C. **What the early stops cost nothing of**: at every slope of A, the two ends of the
-   bracket of its upper boundary are landed again with :func:`uavland.calibration.
-   landing_is_stable` (landing_case's full 2.2 s run and its own criterion, no settling stop);
-   the verdicts must agree. Its time per landing beside the sweep's shows what the early stops
-   save; the simulations of A beside a brute-force grid on the same 1 mm/s lattice show what
-   the search saves.
+   to 15 m/s, resolution 1 mm/s, the adaptive gear at 1.5 m/s descent, the default executor
+   (local processes, one per core), a fresh results store, start-up included. Targets: at most
+   10 s and at most 1000 landings.
+P. **Where a landing's time goes**: a seeded sample of A's landings, landed again in this
+   process with the sweep's own code (:func:`uavland.sweep.landing.simulate_landing`), by
+   piece: set-up, stepping, stop checks, the trajectory, the result. Target: everything but
+   the stepping at most 10 % of the stepping.
+B. **1 process against all cores**: the map's slopes every ``--subset-step`` deg, once with
+   one worker and once with the default executor, each on a fresh store. Target: 1.8x.
+C. **The early verdicts**: every landing of A (and more, spread over the map, to at least
+   1000), landed again for the full 2.2 s without the stable certificate: every verdict must
+   be the same.
+D. **The search against the exhaustive one**: the same map searched with the 0.25 m/s scan
+   on every slope on its own (reusing A's store): every transition it finds must be among A's.
+E. **Dask**: a subset of the map on a Dask LocalCluster against local processes, bit for bit;
+   and the per-task overhead of each executor (tasks that cost nothing).
 
-The last line with ``--json`` is one JSON object.
+``--strict`` exits with status 1 when a target is missed or a check fails. The last line with
+``--json`` is one JSON object.
 """
 
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
-import math
-import multiprocessing
 import os
+import random
 import sys
 import tempfile
 import time
@@ -41,171 +43,254 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from _common import header_lines, machine_info, now_iso, print_json, versions  # noqa: E402
 
-from uavland.sweep import ProcessExecutor, ResultStore, stability_boundary  # noqa: E402
-from uavland.sweep.boundary import slopes_from_spec  # noqa: E402
-from uavland.sweep.landing import is_excluded  # noqa: E402
+from uavland.sweep import ProcessExecutor, ResultStore, Runner, stability_boundary  # noqa: E402
+from uavland.sweep.boundary import (  # noqa: E402
+    SearchSpec,
+    map_search,
+    prototype_task,
+    slopes_from_spec,
+)
+from uavland.sweep.landing import simulate_landing  # noqa: E402
+from uavland.sweep.progress import Progress  # noqa: E402
+from uavland.sweep.tasks import FunctionTask, LandingTask  # noqa: E402
 
-TARGET_S = 300.0
+#: Targets of the issue: the map's wall time [s], its landings, the 1-to-2-process speed-up,
+#: and what a landing may spend beside its stepping [fraction of the stepping].
+TARGET_S = 10.0
+TARGET_LANDINGS = 1000
+TARGET_SPEEDUP = 1.8
+TARGET_OVERHEAD = 0.10
+#: Landings of part C at the least (the issue's held-out set).
+HELD_OUT = 1000
+#: Landings of part P's sample, and of part E's per-task overhead.
+PROFILE_SAMPLE = 100
+OVERHEAD_TASKS = 2000
 
 
-def timed_map(slopes: list[float], workers: int | None, db: Path, **kwargs: Any) -> dict[str, Any]:
-    """One sweep on a fresh store: start-up, wall time, counts, per-simulation figures."""
+def timed_map(slopes: list[float], workers: int | None, db: Path) -> dict[str, Any]:
+    """One sweep on a fresh store: start-up, wall time, counts, per-landing figures."""
     t0 = time.perf_counter()
     executor = ProcessExecutor(workers)
     startup = time.perf_counter() - t0
     try:
-        result = stability_boundary(
-            slopes_deg=slopes, executor=executor, db=db, progress=False, **kwargs
-        )
+        result = stability_boundary(slopes_deg=slopes, executor=executor, db=db, progress=False)
     finally:
         executor.close()
     total = time.perf_counter() - t0
     stats = result.stats
-    sims = stats.n_ran
     with ResultStore(db) as store:
         rows = list(store.rows())
-    reasons = Counter(r.result.metrics.get("stop_reason", r.result.outcome) for r in rows)
-    simulated = [r.result.metrics.get("simulated_time_s", 0.0) for r in rows]
+    landed = [r for r in rows if r.result.metrics.get("steps")]
     return {
         "workers": executor.workers,
         "slopes": len(slopes),
-        "simulations": sims,
+        "landings": stats.n_ran,
         "outcomes": dict(stats.ran),
         "startup_s": startup,
         "sweep_wall_s": stats.wall_time_s,
         "total_wall_s": total,
-        "wall_per_simulation_ms": 1e3 * stats.wall_time_s / sims if sims else None,
-        "task_time_per_simulation_ms": 1e3 * stats.task_time_s / sims if sims else None,
-        "stop_reasons": dict(reasons),
-        "mean_simulated_time_s": sum(simulated) / len(simulated) if simulated else None,
+        "task_time_per_landing_ms": 1e3 * stats.task_time_s / max(stats.n_ran, 1),
+        "wall_per_landing_ms": 1e3 * stats.wall_time_s / max(stats.n_ran, 1),
+        "stop_reasons": dict(Counter(r.result.metrics.get("stop_reason") for r in landed)),
+        "mean_simulated_time_s": sum(r.result.metrics["simulated_time_s"] for r in landed)
+        / max(len(landed), 1),
+        "points": [(r.slope_deg, r.vy_mps, r.result.outcome) for r in landed],
         "result": result,
     }
 
 
-def _landing_case_verdict(args: tuple[float, float]) -> tuple[float, float, bool, float]:
-    import warnings
-
-    from uavland.calibration import landing_is_stable
-    from uavland.errors import StableStepWarning
-    from uavland.physics import Physics
-
-    slope, vy = args
+def profile(points: list[tuple[float, float, str]], seed: int = 0) -> dict[str, Any]:
+    """Part P: a sample of the map's landings in this process, by piece."""
+    rng = random.Random(seed)
+    sample = rng.sample(points, min(PROFILE_SAMPLE, len(points)))
+    proto = LandingTask.create(0.0, 0.0)
+    vehicle, physics = proto.vehicle(), proto.physics()
+    for s in sorted({p[0] for p in sample}):  # the kept simulations are built first
+        simulate_landing(s, 0.0, vehicle=vehicle, physics=physics)
+    pieces: dict[str, float] = {}
     t0 = time.perf_counter()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", StableStepWarning)
-        stable = landing_is_stable(None, slope, vy, Physics.paper())
-    return slope, vy, stable, time.perf_counter() - t0
-
-
-def confirm(result: Any, workers: int) -> dict[str, Any]:
-    """Re-land the upper boundary's bracket ends with landing_case (full duration)."""
-    points = []
-    for b in result.boundaries:
-        ups = [t for t in b.transitions if t.below == "stable" and t.vy_below_mps >= 0.0]
-        if ups:
-            t = ups[0]
-            points += [(b.slope_deg, t.vy_below_mps, True), (b.slope_deg, t.vy_above_mps, False)]
-    ctx = multiprocessing.get_context("forkserver")
-    t0 = time.perf_counter()
-    with cf.ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-        got = list(pool.map(_landing_case_verdict, [(s, v) for s, v, _ in points]))
+    for s, vy, _ in sample:
+        simulate_landing(s, vy, vehicle=vehicle, physics=physics, profile=pieces)
     wall = time.perf_counter() - t0
-    agree = sum(g[2] == p[2] for g, p in zip(got, points, strict=True))
-    disagreements = [
-        {"slope_deg": p[0], "vy_mps": p[1], "sweep_stable": p[2], "landing_case_stable": g[2]}
-        for g, p in zip(got, points, strict=True)
-        if g[2] != p[2]
-    ]
+    stepping = pieces.get("stepping", 0.0)
+    beside = sum(v for k, v in pieces.items() if k != "stepping")
     return {
-        "points": len(points),
-        "agree": agree,
-        "disagreements": disagreements,
-        "wall_s": wall,
-        "landing_case_time_per_simulation_ms": 1e3 * sum(g[3] for g in got) / max(len(got), 1),
+        "landings": len(sample),
+        "wall_per_landing_ms": 1e3 * wall / len(sample),
+        "pieces_ms": {k: 1e3 * v / len(sample) for k, v in pieces.items()},
+        "beside_stepping": beside / stepping if stepping else None,
     }
 
 
-def brute_force_count(slopes: list[float], lo: float, hi: float, res: float, vz: float) -> int:
-    """Landings of a grid on the same lattice (excluded points left out, as the search does)."""
-    n = 0
-    k0, k1 = math.ceil(lo / res - 1e-9), math.floor(hi / res + 1e-9)
-    for s in slopes:
-        tan = math.tan(math.radians(s))
-        edge = -vz / tan if tan > 0 else -math.inf
-        first = max(k0, math.ceil(edge / res - 1e-9)) if tan > 0 else k0
-        while first <= k1 and is_excluded(s, first * res, vz):
-            first += 1
-        n += k1 - first + 1
-    return n
+def held_out(points: list[tuple[float, float, str]], workers: int | None) -> dict[str, Any]:
+    """Part C: full-length landings (no certificate) of A's points and more, against A's."""
+    rng = random.Random(1)
+    extra = []
+    while len(points) + len(extra) < HELD_OUT:
+        extra.append((0.5 * rng.randrange(41), round(rng.uniform(-15.0, 15.0), 3), None))
+    proto = LandingTask.create(0.0, 0.0, certify=False)
+    early_proto = LandingTask.create(0.0, 0.0)
+    tasks = [proto.with_point(s, vy) for s, vy, _ in points + extra]
+    early_tasks = [early_proto.with_point(s, vy) for s, vy, _ in extra]
+    t0 = time.perf_counter()
+    with ProcessExecutor(workers) as pool:
+        runner = Runner(pool, progress=Progress(False))
+        full = runner.map(tasks)
+        early = runner.map(early_tasks) if early_tasks else {}
+    wall = time.perf_counter() - t0
+    verdicts = [o for _, _, o in points] + [early[t.key].outcome for t in early_tasks]
+    disagree = [
+        {"slope_deg": t.slope_deg, "vy_mps": t.vy, "early": e, "full": full[t.key].outcome}
+        for t, e in zip(tasks, verdicts, strict=True)
+        if (e == "stable") != (full[t.key].outcome == "stable")
+    ]
+    return {"landings": len(tasks), "disagreements": disagree, "wall_s": wall}
+
+
+def exhaustive_check(result: Any, slopes: list[float], db: Path) -> dict[str, Any]:
+    """Part D: the exhaustive search (0.25 m/s scan, each slope on its own) on A's store."""
+    proto = prototype_task()
+    t0 = time.perf_counter()
+    with ProcessExecutor() as pool, ResultStore(db) as store:
+        runner = Runner(pool, store, progress=Progress(False))
+        [(boundaries, _)] = runner.drive(
+            [map_search(slopes, proto, SearchSpec(scan=0.25), guided=False)]
+        )
+        ran = runner.stats.n_ran
+    missing = []
+    for mine, theirs in zip(result.boundaries, boundaries, strict=True):
+        found = {(t.vy_below_mps, t.vy_above_mps) for t in mine.transitions}
+        for t in theirs.transitions:
+            if (t.vy_below_mps, t.vy_above_mps) not in found:
+                missing.append({"slope_deg": mine.slope_deg, "transition": t.to_dict()})
+    return {
+        "exhaustive_landings": sum(b.evaluations for b in boundaries),
+        "extra_landings_run": ran,
+        "transitions": sum(len(b.transitions) for b in boundaries),
+        "missing": missing,
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
+def dask_check(slopes: list[float], tmp: Path) -> dict[str, Any]:
+    """Part E: the same sweep on a Dask LocalCluster and on processes; per-task overhead."""
+    try:
+        from uavland.sweep import DaskExecutor
+    except ImportError:  # pragma: no cover - the dask extra
+        return {"skipped": "dask is not installed"}
+    results = {}
+    for name, make in (("processes", ProcessExecutor), ("dask", DaskExecutor)):
+        with make() as executor:
+            db = tmp / f"e-{name}.sqlite"
+            stability_boundary(slopes_deg=slopes, executor=executor, db=db, progress=False)
+        with ResultStore(db) as store:
+            results[name] = {r.key: (r.result.outcome, r.result.metrics) for r in store.rows()}
+    overhead = {}
+    tasks = [
+        FunctionTask(function="uavland.sweep.synthetic:intervals", slope_deg=0.0, vy=i * 1e-3)
+        for i in range(OVERHEAD_TASKS)
+    ]
+    for name, make in (("processes", ProcessExecutor), ("dask", DaskExecutor)):
+        with make() as executor:
+            runner = Runner(executor, progress=Progress(False))
+            t0 = time.perf_counter()
+            runner.map(tasks)
+            overhead[name] = 1e3 * (time.perf_counter() - t0) / len(tasks) * executor.workers
+    return {
+        "rows": len(results["processes"]),
+        "bit_identical": results["processes"] == results["dask"],
+        "per_task_overhead_ms": overhead,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--slopes", default="0:20:0.5", help="slopes of the map [deg]")
     parser.add_argument("--subset-step", type=float, default=2.5, help="slopes of B [deg]")
-    parser.add_argument("--resolution", type=float, default=1e-3, help="[m/s]")
-    parser.add_argument("--quick", action="store_true", help="slopes 0:20:5, no part C")
-    parser.add_argument("--no-confirm", action="store_true", help="skip part C")
+    parser.add_argument("--quick", action="store_true", help="slopes 0:20:5; C, D and E small")
+    parser.add_argument("--strict", action="store_true", help="exit 1 on a miss or a failed check")
     parser.add_argument("--json", action="store_true", help="print one JSON object last")
     args = parser.parse_args(argv)
+    global HELD_OUT, OVERHEAD_TASKS
+    if args.quick:
+        HELD_OUT, OVERHEAD_TASKS = 0, 200
     slopes = slopes_from_spec("0:20:5" if args.quick else args.slopes)
     subset = [s for s in slopes if abs(s / args.subset_step - round(s / args.subset_step)) < 1e-9]
+    dask_slopes = [s for s in slopes if abs(s / 5.0 - round(s / 5.0)) < 1e-9][:3]
     started = now_iso()
     machine, vers = machine_info(), versions()
-    vy_range, vz = (-15.0, 15.0), 1.5
     with tempfile.TemporaryDirectory() as tmp:
         tmpdir = Path(tmp)
-        full = timed_map(slopes, None, tmpdir / "a.sqlite", resolution=args.resolution)
-        one = timed_map(subset, 1, tmpdir / "b1.sqlite", resolution=args.resolution)
-        many = timed_map(subset, None, tmpdir / "bn.sqlite", resolution=args.resolution)
-    result = full.pop("result")
-    one.pop("result")
-    many.pop("result")
-    checks = None
-    if not (args.quick or args.no_confirm):
-        checks = confirm(result, full["workers"])
-    brute = brute_force_count(slopes, *vy_range, args.resolution, vz)
-    verdict = "PASS" if full["total_wall_s"] <= TARGET_S else "MISS"
+        full = timed_map(slopes, None, tmpdir / "a.sqlite")
+        result = full.pop("result")
+        points = full.pop("points")
+        prof = profile(points)
+        one = timed_map(subset, 1, tmpdir / "b1.sqlite")
+        many = timed_map(subset, None, tmpdir / "bn.sqlite")
+        for run in (one, many):
+            run.pop("result")
+            run.pop("points")
+        checks = held_out(points, None)
+        search = exhaustive_check(result, slopes, tmpdir / "a.sqlite")
+        dask = dask_check(dask_slopes, tmpdir)
+    speedup = one["sweep_wall_s"] / many["sweep_wall_s"] if many["sweep_wall_s"] else None
+    misses = {
+        "wall": full["total_wall_s"] > TARGET_S,
+        "landings": full["landings"] > TARGET_LANDINGS,
+        "speedup": speedup is None or speedup < TARGET_SPEEDUP,
+        "overhead": prof["beside_stepping"] is None or prof["beside_stepping"] > TARGET_OVERHEAD,
+        "verdicts": bool(checks["disagreements"]),
+        "search": bool(search["missing"]),
+        "dask": dask.get("bit_identical") is False,
+    }
+
+    def mark(key: str) -> str:
+        return "MISS" if misses[key] else "PASS"
 
     lines = [
         f"uavland boundary benchmark ({started})",
         *header_lines(machine, vers),
         "",
-        f"A. the paper's map: {len(slopes)} slopes {slopes[0]:g} to {slopes[-1]:g} deg, vy "
-        f"{vy_range[0]:g} to {vy_range[1]:g} m/s, resolution {args.resolution:g} m/s, adaptive "
-        f"gear, vz {vz:g} m/s, {full['workers']} worker processes",
-        f"   {full['simulations']} simulations ({full['outcomes']}) in "
-        f"{full['total_wall_s']:.1f} s ({full['startup_s']:.1f} s start-up + "
-        f"{full['sweep_wall_s']:.1f} s sweep): {verdict} (target <= {TARGET_S:g} s)",
-        f"   {full['wall_per_simulation_ms']:.1f} ms of wall time per simulation; each one "
-        f"{full['task_time_per_simulation_ms']:.1f} ms in its worker, "
-        f"{full['mean_simulated_time_s']:.3f} s simulated of at most 2.2 s on average",
-        f"   stops: {full['stop_reasons']}",
-        f"   search: {full['simulations']} landings against {brute} for a grid on the same "
-        f"1 mm/s lattice ({brute / max(full['simulations'], 1):.0f}x fewer)",
+        f"A. the paper's map: {len(slopes)} slopes {slopes[0]:g} to {slopes[-1]:g} deg, vy -15 "
+        f"to 15 m/s, 1 mm/s, adaptive gear, vz 1.5 m/s, {full['workers']} worker processes",
+        f"   {full['total_wall_s']:.1f} s ({full['startup_s']:.1f} s start-up + "
+        f"{full['sweep_wall_s']:.1f} s sweep): {mark('wall')} (target <= {TARGET_S:g} s)",
+        f"   {full['landings']} landings ({full['outcomes']}): {mark('landings')} (target <= "
+        f"{TARGET_LANDINGS})",
+        f"   {full['task_time_per_landing_ms']:.1f} ms per landing in its worker, "
+        f"{full['mean_simulated_time_s']:.3f} s simulated on average; stops "
+        f"{full['stop_reasons']}",
         "",
-        f"B. 1 process against {many['workers']}, the same {len(subset)} slopes "
-        f"({', '.join(f'{s:g}' for s in subset)} deg):",
-        f"   {'':<22}{'simulations':>12}{'wall [s]':>10}{'wall/sim [ms]':>15}{'task/sim [ms]':>15}",
+        f"P. a landing's time by piece ({prof['landings']} of A's landings, in this process, "
+        f"{prof['wall_per_landing_ms']:.1f} ms each):",
+        "   " + ", ".join(f"{k} {v:.2f} ms" for k, v in prof["pieces_ms"].items()),
+        f"   beside the stepping: {100 * (prof['beside_stepping'] or 0):.1f} % of it: "
+        f"{mark('overhead')} (target <= {100 * TARGET_OVERHEAD:g} %)",
+        "",
+        f"B. 1 process against {many['workers']} on {len(subset)} slopes "
+        f"({', '.join(f'{s:g}' for s in subset)} deg): {one['sweep_wall_s']:.1f} s against "
+        f"{many['sweep_wall_s']:.1f} s, speed-up {speedup or 0:.2f}x: {mark('speedup')} "
+        f"(target >= {TARGET_SPEEDUP:g}x)",
+        "",
+        f"C. {checks['landings']} landings again for the full 2.2 s without the certificate "
+        f"({checks['wall_s']:.0f} s): {checks['landings'] - len(checks['disagreements'])} "
+        f"verdicts agree: {mark('verdicts')}",
+        *[f"   DISAGREES: {d}" for d in checks["disagreements"]],
+        "",
+        f"D. the exhaustive search (0.25 m/s scan, each slope on its own): "
+        f"{search['exhaustive_landings']} landings, {search['transitions']} transitions; "
+        f"{search['transitions'] - len(search['missing'])} of them found by A: {mark('search')}",
+        *[f"   MISSED: {m}" for m in search["missing"]],
+        "",
+        f"E. Dask LocalCluster against processes on {len(dask_slopes)} slopes: "
+        + (
+            f"{dask['rows']} rows, bit-identical: {dask['bit_identical']} ({mark('dask')}); "
+            "per-task overhead (tasks that cost nothing, ms of a worker): "
+            + ", ".join(f"{k} {v:.2f}" for k, v in dask["per_task_overhead_ms"].items())
+            if "rows" in dask
+            else dask["skipped"]
+        ),
     ]
-    for label, run in (("1 process", one), (f"{many['workers']} processes", many)):
-        lines.append(
-            f"   {label:<22}{run['simulations']:>12}{run['sweep_wall_s']:>10.1f}"
-            f"{run['wall_per_simulation_ms']:>15.1f}{run['task_time_per_simulation_ms']:>15.1f}"
-        )
-    speedup = one["sweep_wall_s"] / many["sweep_wall_s"] if many["sweep_wall_s"] else None
-    if speedup is not None:
-        lines.append(f"   speed-up {speedup:.2f}x on {many['workers']} cores")
-    if checks is not None:
-        lines += [
-            "",
-            f"C. the upper boundary's bracket ends landed again with landing_case (2.2 s, no "
-            f"settling stop): {checks['agree']} of {checks['points']} verdicts agree",
-            f"   landing_case {checks['landing_case_time_per_simulation_ms']:.0f} ms per "
-            f"landing against the sweep's {full['task_time_per_simulation_ms']:.0f} ms",
-        ]
-        for d in checks["disagreements"]:
-            lines.append(f"   DISAGREES: {d}")
     print("\n".join(lines), flush=True)
     if args.json:
         print_json(
@@ -214,16 +299,19 @@ def main(argv: list[str] | None = None) -> int:
                 "date": started,
                 "machine": machine,
                 "versions": vers,
-                "map": {**full, "slopes_deg": slopes, "target_s": TARGET_S, "verdict": verdict},
-                "one_process": {**one, "slopes_deg": subset},
-                "all_processes": {**many, "slopes_deg": subset},
+                "map": {**full, "slopes_deg": slopes},
+                "profile": prof,
+                "one_process": one,
+                "all_processes": many,
                 "speedup": speedup,
-                "brute_force_landings": brute,
-                "landing_case_check": checks,
+                "held_out": checks,
+                "search": search,
+                "dask": dask,
+                "misses": misses,
                 "boundaries": [b.to_dict() for b in result.boundaries],
             }
         )
-    return 0
+    return 1 if args.strict and any(misses.values()) else 0
 
 
 if __name__ == "__main__":

@@ -789,6 +789,35 @@ class Simulation:
     def _clear_effective_masses(self) -> None:
         self._ginv[:] = 0.0
 
+    def stored_energy(self, q: NDArray[np.float64]) -> float:
+        """Energy stored in the springs now, during or after :meth:`run` [J].
+
+        The contacts' elastic energy (normal and tangential) and the absorbers' (with their
+        stops), as the engine holds them after its last step, plus what the servos hold as
+        springs about their current targets: a PD servo whose torque saturates at
+        ``torque_limit`` stores ``V(e) = integral of min(kp s, tau_max) ds``, that is
+        ``kp e^2 / 2`` up to ``|e| = tau_max / kp`` and ``tau_max |e| - tau_max^2 / (2 kp)``
+        beyond (with the damping inside the saturation, ``tau e'`` minus ``dV/dt`` is never
+        negative: the servo is passive about fixed targets).
+
+        Args:
+            q: The configuration of this simulation's model (the one the engine is at).
+        """
+        elastic = float(self._energy[K.E_CONTACT] + self._energy[K.E_ABSORBER])
+        if not self.servo_idx:
+            return elastic
+        kp = float(self.physics.servo.kp)
+        tau = self.torque_limit
+        e_sat = tau / kp
+        idx = [s[0] for s in self.servo_idx]
+        e = np.abs(np.asarray(q)[idx] - self._starget)
+        spring = np.where(e <= e_sat, 0.5 * kp * e * e, tau * e - 0.5 * tau * e_sat)
+        return elastic + float(np.sum(spring))
+
+    def footpad_modes(self) -> NDArray[np.float64]:
+        """Each footpad's friction mode now (-1 no contact, 0 sticking, 1 sliding), a copy."""
+        return np.array(self._cstate[:, 0])
+
     def contact_depths(self, q: ArrayLike) -> NDArray[np.float64]:
         """Penetration depth of each footpad at configuration q [m] (negative: clearance)."""
         qm = self.to_model_q(q)

@@ -1,16 +1,24 @@
 """The stability boundary (paper section 4.3, Figure 10): every transition, at every slope.
 
 For each slope the search works on the lattice of speeds ``vy = k * resolution`` (1 mm/s by
-default) inside the requested range:
+default) inside the requested range, and the slopes are searched together
+(:func:`map_search`), each using what its neighbours found:
 
-1. **Scan**: every ``scan``-th lattice point (0.25 m/s by default), the range's ends, vy = 0,
-   and the first speed past the excluded region. The outcome need not be monotone in vy, so
-   the scan is what finds the islands: one narrower than ``scan`` can fall between two scan
-   points (make ``scan`` smaller to resolve narrower ones).
-2. **Bisect** every neighbouring pair of scanned points of which one is stable and the other
-   not, all brackets of all slopes at once, until the two ends are neighbours on the lattice.
-   Each transition is then known exactly to the resolution: the lower end and the upper end
-   are one lattice step apart and both were simulated.
+1. **Scan**: every ``scan``-th lattice point, the range's ends, vy = 0, and the first speed
+   past the excluded region: the safety scan (by default 2 m/s on a map of three slopes or
+   more, 0.25 m/s on fewer).
+2. **Bisect** every neighbouring pair of known points of which one is stable and the other
+   not, until the two ends are neighbours on the lattice. Each transition is then known
+   exactly to the resolution: the lower end and the upper end are one lattice step apart and
+   both were simulated. Slopes are bisected in tiers, and a later tier's first probes are a
+   nearby slope's transitions (the boundary moves little from one slope to the next).
+3. **Propagate**: a transition or an island that a neighbouring slope has inside a stretch
+   this slope saw as uniform is looked for here too. The outcome need not be monotone in vy:
+   an island narrower than the scan is found where a scan point falls into it at some slope,
+   and spreads from there to every slope it spans; one that no scan point meets at any slope
+   is missed (make ``scan`` smaller to resolve it). ``benchmarks/bench_boundary.py`` checks
+   the search against the exhaustive one (``scan`` 0.25 m/s, every slope on its own) on the
+   paper's map.
 
 Excluded points (the paper's red region, :func:`~uavland.sweep.landing.is_excluded`) are not
 simulated unless ``simulate_excluded``: they count as not stable, and the stable interval
@@ -63,8 +71,15 @@ from uavland.vehicle.params import VehicleParams
 EXCLUDED = "excluded"
 #: Default bisection resolution [m/s]: the paper quotes its boundaries to 1 mm/s.
 RESOLUTION_MPS = 1e-3
-#: Default scan step [m/s]: narrower than any stable island seen on the paper's UAV.
+#: Default scan step of one slope searched on its own [m/s]: narrower than any stable island
+#: seen on the paper's UAV.
 SCAN_MPS = 0.25
+#: Default scan step of a map of at least :data:`MAP_MIN_SLOPES` slopes [m/s] (the safety
+#: scan): with the map search's propagation it finds every transition that the exhaustive
+#: 0.25 m/s scan finds on the paper's map (benchmarks/bench_boundary.py, part D).
+MAP_SCAN_MPS = 2.0
+#: Slopes from which the map's scan step is the default (each has a neighbour on both sides).
+MAP_MIN_SLOPES = 3
 #: The paper's range of horizontal speeds [m/s] (section 4.3).
 VY_RANGE_MPS = (-15.0, 15.0)
 #: The paper's slopes: 0 to 20 deg by 0.5 deg [deg].
@@ -463,6 +478,231 @@ def slope_search(
     return _summarise(slope_deg, known, spec.resolution, spec.vy_range, spec.vz), results
 
 
+#: Tiers of the map search: slopes ``0, TIER_SPACING, 2 TIER_SPACING, ...`` (and the last) are
+#: searched first; the others start their bisections once the slopes of the tiers before them
+#: have finished theirs, guided by their transitions (see :func:`map_search`).
+TIER_SPACING = 4
+#: A guided bisection's second probe is this many lattice steps per slope of distance from the
+#: guide's transition (16 mm/s at 1 mm/s): the paper's boundary moves by about 15 mm/s from one
+#: 0.5 deg slope to the next (docs/boundary.rst).
+GUIDE_STEP = 16
+
+
+def _tier(i: int, n: int) -> int:
+    """Tier of slope ``i`` of ``n``: 0 for every TIER_SPACING-th slope and the last one."""
+    if i % TIER_SPACING == 0 or i == n - 1:
+        return 0
+    return 1 if i % (TIER_SPACING // 2) == 0 else 2
+
+
+def scan_points(
+    lo_index: int,
+    hi_index: int,
+    scan_step: int,
+    excluded: Callable[[int], bool] = lambda _i: False,
+) -> tuple[set[int], dict[int, str]]:
+    """The scan of one slope: the indices to evaluate, and the excluded ones it settles.
+
+    Every ``scan_step``-th index, the range's ends, vy = 0, and both sides of the excluded
+    region's edge (so that a stable interval reaching it ends exactly there).
+    """
+    first = math.ceil(lo_index / scan_step) * scan_step
+    scan = set(range(first, hi_index + 1, scan_step)) | {lo_index, hi_index}
+    if lo_index <= 0 <= hi_index:
+        scan.add(0)
+    if excluded(lo_index):
+        a, b = lo_index, hi_index + 1  # excluded(a); b: not excluded (or past the end)
+        while b - a > 1:
+            mid = (a + b) // 2
+            if excluded(mid):
+                a = mid
+            else:
+                b = mid
+        scan |= {a, b} if b <= hi_index else {a}
+    settled = {i: EXCLUDED for i in scan if excluded(i)}
+    return {i for i in scan if i not in settled}, settled
+
+
+def _stable(outcome: str) -> bool:
+    return outcome == STABLE
+
+
+def _brackets(known: Mapping[int, str]) -> list[tuple[int, int]]:
+    """Neighbouring known indices of which one is stable and the other not, still apart."""
+    order = sorted(known)
+    return [
+        (a, b)
+        for a, b in zip(order, order[1:], strict=False)
+        if b - a > 1 and _stable(known[a]) != _stable(known[b])
+    ]
+
+
+def _transitions(known: Mapping[int, str]) -> list[tuple[int, bool]]:
+    """Resolved transitions: (lower index, stable below) of lattice neighbours that differ."""
+    order = sorted(known)
+    return [
+        (a, _stable(known[a]))
+        for a, b in zip(order, order[1:], strict=False)
+        if b - a == 1 and _stable(known[a]) != _stable(known[b])
+    ]
+
+
+def _islands(known: Mapping[int, str]) -> list[tuple[int, bool]]:
+    """Runs of one class with the other class on both sides: (middle index, stable)."""
+    order = sorted(known)
+    runs: list[tuple[int, int, bool]] = []
+    for i in order:
+        c = _stable(known[i])
+        if runs and runs[-1][2] == c:
+            runs[-1] = (runs[-1][0], i, c)
+        else:
+            runs.append((i, i, c))
+    return [((a + b) // 2, c) for a, b, c in runs[1:-1]]
+
+
+def _enclosing(known: Mapping[int, str], index: int) -> tuple[int | None, int | None]:
+    below = [k for k in known if k <= index]
+    above = [k for k in known if k >= index]
+    return (max(below) if below else None), (min(above) if above else None)
+
+
+def _guided_probe(
+    a: int, b: int, stable_below: bool, guides: Sequence[tuple[int, int]]
+) -> int | None:
+    """The probe of bracket (a, b) that a neighbour's transition suggests, if any.
+
+    ``guides``: (lower index of a resolved transition with the same orientation, slope
+    distance) of the nearest slopes. The first probe is the guide's transition itself; once a
+    bracket ends on one, the second is :data:`GUIDE_STEP` per slope of distance past it.
+    """
+    for x, distance in guides:
+        step = GUIDE_STEP * distance
+        if a < x < b:
+            return x
+        if a < x + 1 < b:
+            return x + 1
+        if x == a or x + 1 == a:  # the transition lies above the guide: step up from it
+            probe = a + step
+            return probe if probe < b else None
+        if x == b or x + 1 == b:  # below it: step down
+            probe = b - step
+            return probe if probe > a else None
+    return None
+
+
+def _next_map_round(
+    known: list[dict[int, str]],
+    excluded: list[Callable[[int], bool]],
+    tiers: list[int],
+    guided: bool,
+) -> dict[int, set[int]]:
+    """The indices to evaluate next at every slope (see :func:`map_search`)."""
+    n = len(known)
+    asks: dict[int, set[int]] = {}
+    brackets = [_brackets(k) for k in known]
+    resolved = [None if brackets[j] else _transitions(known[j]) for j in range(n)]
+    open_tiers = {tiers[i] for i in range(n) if brackets[i]}
+    for i in range(n):
+        ask: set[int] = set()
+        # A slope waits for the slopes of the tiers before it (their transitions guide it).
+        if not guided or not any(t < tiers[i] for t in open_tiers):
+            guides_by_distance = sorted(
+                (abs(j - i), j) for j in range(n) if j != i and resolved[j] is not None
+            )[:2]
+            for a, b in brackets[i]:
+                below = _stable(known[i][a])
+                guides = [
+                    (x, d)
+                    for d, j in guides_by_distance
+                    for x, c in resolved[j] or ()
+                    if c == below
+                ]
+                probe = _guided_probe(a, b, below, guides) if guided else None
+                ask.add(probe if probe is not None else (a + b) // 2)
+        # What a neighbour sees inside a stretch that this slope saw as uniform: the middle of
+        # each of its islands, and the side of each of its transitions that differs from the
+        # stretch. Evaluated here too: a transition found spreads on to the next slope.
+        for j in (i - 1, i + 1):
+            if not 0 <= j < n:
+                continue
+            seen = [(middle, c) for middle, c in _islands(known[j])]
+            for x, below in _transitions(known[j]):
+                seen += [(x, below), (x + 1, not below)]
+            for point, c in seen:
+                if point in known[i] or point in ask:
+                    continue
+                lo, hi = _enclosing(known[i], point)
+                if lo is None or hi is None:
+                    continue
+                if _stable(known[i][lo]) == _stable(known[i][hi]) != c:
+                    ask.add(point)
+        for k in list(ask):
+            if excluded[i](k):
+                known[i][k] = EXCLUDED
+                ask.discard(k)
+        if ask:
+            asks[i] = ask
+    if not asks and any(_brackets(k) for k in known):
+        # settled by exclusion only: go on
+        return _next_map_round(known, excluded, tiers, guided)
+    return asks
+
+
+def map_search(
+    slopes_deg: Sequence[float],
+    prototype: LandingTask | FunctionTask,
+    spec: SearchSpec,
+    *,
+    guided: bool = True,
+) -> Search[tuple[list[SlopeBoundary], dict[str, Result]]]:
+    """The search over every slope at once, each slope using what its neighbours know.
+
+    1. **Scan** every slope (:func:`scan_points`, every ``spec.scan`` m/s): the safety scan.
+    2. **Bisect** every bracket (a stable scan point beside one that is not) down to the
+       lattice. Slopes are searched in tiers (:data:`TIER_SPACING`): the first tier's brackets
+       are bisected at once; a later tier's start when the tiers before it are done, and
+       their first probe is a nearby slope's transition, the second
+       :data:`GUIDE_STEP` lattice steps per slope of distance past it (plain bisection
+       where no transition guides).
+    3. **Propagate**: where a neighbouring slope has, inside a stretch that this slope saw as
+       uniform, a transition (the side of it that differs from the stretch is evaluated here)
+       or an island (a run of one outcome between two of the other, narrower than the scan:
+       its middle is evaluated here), a transition found so is bisected in turn and spreads
+       to the next slope. An island is missed only where no scan point and no neighbour's
+       island or transition falls into it, at every slope it spans.
+
+    ``guided=False`` bisects every bracket at its middle, every slope at once (the classic
+    search of :func:`slope_search` run on every slope, with the island propagation).
+    """
+    n = len(slopes_deg)
+    lo, hi = spec.indices()
+    excluded = [spec.excluded_index(s) for s in slopes_deg]
+    known: list[dict[int, str]] = []
+    asks: dict[int, set[int]] = {}
+    for i in range(n):
+        todo, settled = scan_points(lo, hi, spec.scan_step, excluded[i])
+        known.append(dict(settled))
+        asks[i] = todo
+    tiers = [_tier(i, n) for i in range(n)]
+    results: dict[str, Result] = {}
+    while asks:
+        tasks = {
+            (i, k): prototype.with_point(slopes_deg[i], lattice_speed(k, spec.resolution))
+            for i, ks in asks.items()
+            for k in sorted(ks)
+        }
+        got = yield list(tasks.values())
+        for (i, k), task in tasks.items():
+            results[task.key] = got[task.key]
+            known[i][k] = got[task.key].outcome
+        asks = _next_map_round(known, excluded, tiers, guided)
+    boundaries = [
+        _summarise(s, known[i], spec.resolution, spec.vy_range, spec.vz)
+        for i, s in enumerate(slopes_deg)
+    ]
+    return boundaries, results
+
+
 # --------------------------------------------------------------------------- the table
 @dataclass(frozen=True, slots=True)
 class BoundaryResult:
@@ -566,8 +806,68 @@ class BoundaryResult:
             )
         return "\n".join(lines)
 
-    def plot(self, path: str | Path, **kwargs: Any) -> Path:
-        """The Figure 10 plot (see :func:`uavland.sweep.plot.plot_boundary`)."""
+    def to_dataframe(self, what: str = "slopes") -> Any:
+        """The table as a :class:`pandas.DataFrame` (``pip install 'uavland[data]'``).
+
+        Args:
+            what: ``"slopes"``: one row per slope, the columns of :meth:`to_csv`
+                (:meth:`table_rows`; a missing end is NaN); ``"points"``: one row per
+                evaluated point (``slope_deg``, ``vy_mps``, ``outcome``); ``"transitions"``:
+                one row per transition (``slope_deg``, ``vy_mps``, ``vy_below_mps``,
+                ``vy_above_mps``, ``below``, ``above``). ``attrs["settings"]`` holds the
+                search's inputs.
+
+        Raises:
+            ParameterError: Another ``what``, or pandas is not installed.
+        """
+        from uavland._optional import import_pandas
+
+        pd = import_pandas("BoundaryResult.to_dataframe")
+        if what == "slopes":
+            columns = [
+                "slope_deg",
+                "vy_min_mps",
+                "vy_max_mps",
+                "min_limited_by",
+                "max_limited_by",
+                "excluded_below_mps",
+                "upslope_trend_mps",
+                "transitions",
+                "transition_speeds_mps",
+                "evaluations",
+            ]
+            rows: list[dict[str, Any]] = self.table_rows()
+        elif what == "points":
+            columns = ["slope_deg", "vy_mps", "outcome"]
+            rows = [
+                {"slope_deg": b.slope_deg, "vy_mps": v, "outcome": o}
+                for b in self.boundaries
+                for v, o in b.points
+            ]
+        elif what == "transitions":
+            columns = ["slope_deg", "vy_mps", "vy_below_mps", "vy_above_mps", "below", "above"]
+            rows = [
+                {"slope_deg": b.slope_deg, **t.to_dict()}
+                for b in self.boundaries
+                for t in b.transitions
+            ]
+        else:
+            raise ParameterError(
+                "what", f"must be 'slopes', 'points' or 'transitions', got {what!r}"
+            )
+        frame = pd.DataFrame(rows) if rows else pd.DataFrame(columns=columns)
+        for name in ("vy_min_mps", "vy_max_mps", "excluded_below_mps"):
+            if name in frame:
+                frame[name] = frame[name].astype(float)
+        frame.attrs["settings"] = dict(self.settings)
+        return frame
+
+    def plot(self, path: str | Path | None = None, **kwargs: Any) -> Any:
+        """The Figure 10 plot, a :class:`matplotlib.figure.Figure` (saved to ``path`` if given).
+
+        The keywords are :func:`uavland.sweep.plot.plot_boundary`'s (``ax``, ``axes``,
+        ``paper``, ``vy_lim``, ``dpi``, ...).
+        """
         from uavland.sweep.plot import plot_boundary
 
         return plot_boundary(self, path, **kwargs)
@@ -734,7 +1034,7 @@ def stability_boundary(
     *,
     vy_range: tuple[float, float] = VY_RANGE_MPS,
     resolution: float = RESOLUTION_MPS,
-    scan: float = SCAN_MPS,
+    scan: float | None = None,
     vz: float = 1.5,
     gear: str = "adaptive",
     physics: Physics | Mapping[str, Any] | None = None,
@@ -761,7 +1061,9 @@ def stability_boundary(
         slopes_deg: Slopes [deg], each in [0, 90) (default the paper's, 0 to 20 by 0.5).
         vy_range: Range of horizontal speeds (lowest, highest) [m/s].
         resolution: Bisection resolution [m/s] (the lattice step).
-        scan: Scan step [m/s]: islands narrower than this may be missed.
+        scan: Safety scan step [m/s] (None: :data:`MAP_SCAN_MPS` for three slopes or more,
+            :data:`SCAN_MPS` for fewer): an island narrower than it that no scan point meets
+            at any slope is missed.
         vz: Descent speed at touchdown [m/s], positive down.
         gear: ``"adaptive"`` or ``"conventional"``.
         physics: The physics (default :meth:`Physics.paper`).
@@ -782,6 +1084,8 @@ def stability_boundary(
         function_params: Its keyword arguments.
     """
     slopes = slope_list(slopes_deg)
+    if scan is None:
+        scan = MAP_SCAN_MPS if len(slopes) >= MAP_MIN_SLOPES else SCAN_MPS
     spec = SearchSpec(
         vy_range=vy_range,
         resolution=resolution,
@@ -802,12 +1106,12 @@ def stability_boundary(
         function_params=function_params,
     )
     with _Session(executor, workers, scheduler, db, timeout, retry_failed, progress) as session:
-        answers = session.runner.drive([slope_search(s, proto, spec) for s in slopes])
+        [(boundaries, _)] = session.runner.drive([map_search(slopes, proto, spec)])
         stats = session.runner.stats
         where = session.executor.describe()  # type: ignore[union-attr]
     settings = _settings(proto, spec, where)
     return BoundaryResult(
-        boundaries=tuple(a[0] for a in answers),
+        boundaries=tuple(boundaries),
         settings=settings,
         family=proto.family,
         stats=stats,
@@ -834,6 +1138,7 @@ __all__ = [
     "EXCLUDED",
     "PAPER_SLOPES_DEG",
     "RESOLUTION_MPS",
+    "MAP_SCAN_MPS",
     "SCAN_MPS",
     "VY_RANGE_MPS",
     "BoundaryResult",

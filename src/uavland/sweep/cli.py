@@ -162,7 +162,7 @@ def _boundary(args: argparse.Namespace) -> int:
         )
         payload = result.to_dict()
     elif args.mode == "grid":
-        step = args.vy_step if args.vy_step is not None else args.scan
+        step = args.vy_step if args.vy_step is not None else (args.scan or 0.25)
         _positive("--vy-step", step, "m/s")
         result = stability_grid(None, slopes, grid_speeds(*vy_range, step), **common)
         payload = result.to_dict()
@@ -285,7 +285,13 @@ def add_commands(sub: Any) -> None:
     p.add_argument("--vy-range", default="-15:15", help="horizontal speeds MIN:MAX [m/s]")
     _accept_negative_ranges(p)
     p.add_argument("--resolution", type=float, default=1e-3, help="bisection resolution [m/s]")
-    p.add_argument("--scan", type=float, default=0.25, help="coarse scan step [m/s]")
+    p.add_argument(
+        "--scan",
+        type=float,
+        default=None,
+        help="safety scan step [m/s] (default 2 on three slopes or more, 0.25 on fewer): an "
+        "island narrower than it that no scan point meets at any slope is missed",
+    )
     p.add_argument(
         "--mode", choices=("search", "grid", "monte-carlo"), default="search", help="what to map"
     )

@@ -153,8 +153,34 @@ class GridResult:
             Path(path).write_text(text)
         return text
 
-    def plot(self, path: str | Path, **kwargs: Any) -> Path:
-        """The map as a Figure 10-style picture (:func:`uavland.sweep.plot.plot_grid`)."""
+    def to_dataframe(self) -> Any:
+        """The map as a :class:`pandas.DataFrame` in long format, as :meth:`to_csv`.
+
+        One row per cell (``slope_deg``, ``vy_mps``, ``outcome``), by slope then speed;
+        ``attrs["settings"]`` holds the inputs (``pip install 'uavland[data]'``).
+
+        Raises:
+            ParameterError: pandas is not installed.
+        """
+        from uavland._optional import import_pandas
+
+        pd = import_pandas("GridResult.to_dataframe")
+        frame = pd.DataFrame(
+            [
+                {"slope_deg": s, "vy_mps": v, "outcome": o}
+                for s, row in zip(self.slopes_deg, self.outcomes, strict=True)
+                for v, o in zip(self.vys_mps, row, strict=True)
+            ],
+            columns=["slope_deg", "vy_mps", "outcome"],
+        )
+        frame.attrs["settings"] = dict(self.settings)
+        return frame
+
+    def plot(self, path: str | Path | None = None, **kwargs: Any) -> Any:
+        """The map as a Figure 10-style :class:`matplotlib.figure.Figure` (saved to ``path``).
+
+        The keywords are :func:`uavland.sweep.plot.plot_grid`'s.
+        """
         from uavland.sweep.plot import plot_grid
 
         return plot_grid(self, path, **kwargs)
@@ -216,7 +242,7 @@ def stability_grid(
     """Simulate every cell of a (slope, vy) grid.
 
     Arguments as :func:`~uavland.sweep.boundary.stability_boundary`; ``vys_mps`` are the
-    grid's speeds [m/s] (default -15 to 15 by 0.25: the boundary search's scan points).
+    grid's speeds [m/s] (default -15 to 15 by 0.25).
     """
     slopes = slope_list(slopes_deg)
     vys = speeds_from(grid_speeds(-15.0, 15.0, 0.25) if vys_mps is None else vys_mps)
@@ -505,8 +531,32 @@ class ProbabilityMap:
             Path(path).write_text(text)
         return text
 
-    def plot(self, path: str | Path, **kwargs: Any) -> Path:
-        """A heat map of P(stable) (:func:`uavland.sweep.plot.plot_probability`)."""
+    def to_dataframe(self) -> Any:
+        """One row per cell, as :meth:`cells` and :meth:`to_csv`, as a :class:`pandas.DataFrame`.
+
+        Columns ``slope_deg``, ``vy_mps``, ``p_stable``, ``ci95_low``, ``ci95_high`` (NaN where
+        no sample counts), ``n_stable``, ``n_valid``, ``n_excluded``, ``n_failed``;
+        ``attrs["settings"]`` holds the inputs and ``attrs["samples"]`` the parameter sets
+        (``pip install 'uavland[data]'``).
+
+        Raises:
+            ParameterError: pandas is not installed.
+        """
+        from uavland._optional import import_pandas
+
+        pd = import_pandas("ProbabilityMap.to_dataframe")
+        frame = pd.DataFrame(self.cells())
+        for name in ("p_stable", "ci95_low", "ci95_high"):
+            frame[name] = frame[name].astype(float)
+        frame.attrs["settings"] = dict(self.settings)
+        frame.attrs["samples"] = [dict(s) for s in self.samples]
+        return frame
+
+    def plot(self, path: str | Path | None = None, **kwargs: Any) -> Any:
+        """P(stable) at each cell, a :class:`matplotlib.figure.Figure` (saved to ``path``).
+
+        The keywords are :func:`uavland.sweep.plot.plot_probability`'s.
+        """
         from uavland.sweep.plot import plot_probability
 
         return plot_probability(self, path, **kwargs)

@@ -4,18 +4,23 @@ The boundary search asks one question many thousand times: does the paper's UAV,
 down at (slope, vy) with the descent speed vz, stay up? :func:`simulate_landing` answers it
 with the same scenario as :func:`uavland.scenarios.landing_case` (``start="touchdown"``, the
 gear adapted to the slope at the touchdown point, the paper's stability criterion checked at
-every logged sample) and two early stops, which are what make a sweep affordable:
+every logged sample) and two early stops, which are what make a sweep affordable. Each ends a
+landing only when its verdict is the verdict of the full run (docs/boundary.rst derives them;
+``benchmarks/bench_boundary.py`` checks them against full runs):
 
 * **overturned**: the first logged sample whose stability distance (paper eq. 5) is negative;
-  the criterion of :mod:`uavland.stability`, evaluated by a compiled copy of it;
-* **settled**: every generalized velocity below ``settle_speed`` [m/s, rad/s] for
-  ``settle_time`` [s] with the stability distance positive. At 2 cm/s the vehicle's kinetic
-  energy is about 10 mJ, three orders of magnitude below the work needed to tip its centre of
-  mass over a side of the footprint (about 15 J for the paper's UAV). But a vehicle balancing
-  on two legs just past the boundary can tip slowly enough to pass this test: of the 82
-  bracket ends of the paper's map that ``benchmarks/bench_boundary.py`` lands again for 2.2 s,
-  one (14 deg, vy = 3.056 m/s, the stable end of that slope's bracket) was stopped as settled
-  and overturns later.
+  the criterion of :mod:`uavland.stability`, evaluated by a compiled copy of it. A landing is
+  overturned when that distance is negative at any sample, so the first one decides it.
+* **certified** stable (``certify``, on by default): every footpad sticks and the kinetic
+  energy plus the energy stored in the springs (contacts, absorbers, servos) is below the
+  energy that tipping over the nearest edge of the footprint needs, over a margin
+  (:data:`CERTIFICATE_MARGIN`). The vehicle is passive, so its mechanical energy never grows:
+  it cannot climb that barrier (:meth:`_Watch.certified`, :func:`tipping_barrier`).
+
+A third stop, **settled** (every generalized velocity below ``settle_speed`` [m/s, rad/s] for
+``settle_time`` [s]), is off by default (``settle_speed = 0``): a vehicle balancing on two legs
+just past the boundary can tip slowly enough to pass it (at 14 deg, vy = 3.056 m/s it ended a
+landing that overturns later), which the certificate's energy margin rules out.
 
 Otherwise the run ends at ``duration`` (2.2 s: the paper's slowest overturn is at 1.8 s).
 
@@ -40,6 +45,7 @@ happened: ``lost_contact_at_start`` and the descent speed of the second touchdow
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 import warnings
@@ -50,6 +56,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from uavland.constants import STANDARD_GRAVITY
+from uavland.contact_step import MODE_STICK
 from uavland.errors import (
     AdaptationError,
     SimulationDiverged,
@@ -76,14 +83,79 @@ FAILED = (ERROR, TIMEOUT)
 
 #: Simulated time of one landing [s]: the paper's slowest overturn comes at 1.8 s.
 DURATION_S = 2.2
-#: Settling speed of the early stop [m/s or rad/s] (see the module docstring).
-SETTLE_SPEED = 0.02
+#: Settling speed of the settling stop [m/s or rad/s]: 0, off (see the module docstring; 0.02
+#: was the default before the certificate).
+SETTLE_SPEED = 0.0
 #: How long every velocity must stay below it [s]: longer than a rocking motion's turning
 #: point lingers there (an angular speed below 0.02 rad/s lasts about 0.04 s / alpha_dot).
 SETTLE_TIME_S = 0.1
 #: Rate at which the stability criterion is checked [Hz]: the rate of landing_case's log (None:
 #: 1 kHz, or the nearest exact rate below it, see Simulation.run).
 CHECK_RATE_HZ: float | None = None
+
+
+#: The stable certificate's margin [-]: the stored and kinetic energy must be below the tipping
+#: barrier divided by this. The barrier is that of the vehicle tipping as a rigid body about
+#: an edge of its footprint; its legs flex, and the engine's energy balance drifts by up to
+#: about 0.4 J in a landing (docs/convergence.rst), both small beside a factor 2 of a barrier
+#: of tens of joules. The benchmark checks every certified landing against its full run.
+CERTIFICATE_MARGIN = 2.0
+#: The certificate is tried every this many checks of the criterion (10 ms at 1 kHz): it costs
+#: more than the criterion, and a landing it ends is decided to within that time.
+CERTIFICATE_EVERY = 10
+
+
+def tipping_barrier(com: NDArray[np.float64], feet: NDArray[np.float64]) -> float:
+    """Least rise of the centre of mass that tips the vehicle over an edge of its footprint [m].
+
+    The footprint is the convex hull of the footpads (their projection on the horizontal
+    plane, paper eq. 5). Tipping about the edge through the footpads ``p`` and ``p'`` as a rigid
+    body turns the centre of mass on a circle about that line, of radius ``r`` (its distance
+    from the line); the highest point of the circle, which it must pass to tip over, lies
+    ``r sqrt(1 - e_z^2)`` above the circle's centre (``e``: the edge's unit direction). The
+    barrier is the smallest rise over the hull's edges.
+
+    Args:
+        com: Centre of mass, world frame [m], shape (3,).
+        feet: Footpad positions, world frame [m], shape (n, 3), n >= 3.
+    """
+    hull = _hull_order(feet[:, :2])
+    best = math.inf
+    for a, b in zip(hull, hull[1:] + hull[:1], strict=True):
+        p, edge = feet[a], feet[b] - feet[a]
+        length = float(np.linalg.norm(edge))
+        if length <= 0.0:
+            continue
+        e = edge / length
+        w = (com - p) - float(np.dot(com - p, e)) * e
+        r = float(np.linalg.norm(w))
+        centre_z = float(com[2] - w[2])
+        rise = centre_z + r * math.sqrt(max(0.0, 1.0 - e[2] * e[2])) - float(com[2])
+        best = min(best, rise)
+    return best
+
+
+def _hull_order(points: NDArray[np.float64]) -> list[int]:
+    """Indices of the convex hull of 2-D points, counter-clockwise (monotone chain)."""
+    order = sorted(range(len(points)), key=lambda i: (points[i, 0], points[i, 1]))
+
+    def cross(o: int, a: int, b: int) -> float:
+        return float(
+            (points[a, 0] - points[o, 0]) * (points[b, 1] - points[o, 1])
+            - (points[a, 1] - points[o, 1]) * (points[b, 0] - points[o, 0])
+        )
+
+    lower: list[int] = []
+    for i in order:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], i) <= 0.0:
+            lower.pop()
+        lower.append(i)
+    upper: list[int] = []
+    for i in reversed(order):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], i) <= 0.0:
+            upper.pop()
+        upper.append(i)
+    return lower[:-1] + upper[:-1]
 
 
 class TaskTimeout(UavlandError):
@@ -129,11 +201,24 @@ class _Watch:
         settle_speed: float,
         settle_time: float,
         deadline: float | None,
+        certify: bool = False,
     ) -> None:
+        self.sim = sim
         self.model = sim.model
         self.data = sim.model.createData()
         self.frames = [sim.model.getFrameId(f.name) for f in sim.vehicle.footpads]
-        self.feet = np.empty((len(self.frames), 2))
+        self.feet = np.empty((len(self.frames), 3))
+        self.com = np.zeros(3)
+        self.weight = float(pin.computeTotalMass(sim.model)) * float(sim.physics.gravity)
+        self.reset(settle_speed, settle_time, deadline, certify)
+
+    def reset(
+        self, settle_speed: float, settle_time: float, deadline: float | None, certify: bool
+    ) -> None:
+        """Ready for a new run (the simulation's model, data and frames are kept)."""
+        self.certify = certify
+        self.certified_at: float | None = None
+        self.margin_j: float | None = None
         self.settle_speed = settle_speed
         self.settle_time = settle_time
         self.deadline = deadline
@@ -142,14 +227,51 @@ class _Watch:
         self.d_min = math.inf
         self.overturn_time: float | None = None
         self.checks = 0
+        self.check_time_s = 0.0
 
     def distance(self, q: NDArray[np.float64]) -> float:
-        com = pin.centerOfMass(self.model, self.data, q, False)
+        self.com[:] = pin.centerOfMass(self.model, self.data, q, False)
         for i, f in enumerate(self.frames):
-            self.feet[i] = pin.updateFramePlacement(self.model, self.data, f).translation[:2]
-        return float(stability_distance_fast(self.feet, float(com[0]), float(com[1])))
+            self.feet[i] = pin.updateFramePlacement(self.model, self.data, f).translation
+        return float(
+            stability_distance_fast(self.feet[:, :2], float(self.com[0]), float(self.com[1]))
+        )
+
+    def certified(
+        self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], distance: float
+    ) -> bool:
+        """Whether the landing is certainly stable now (see docs/boundary.rst).
+
+        Every footpad sticks, and the kinetic and stored energy are below the tipping barrier
+        over :data:`CERTIFICATE_MARGIN`. The mechanical energy (kinetic, gravity, springs) of
+        the passive vehicle never grows, so its centre of mass can never rise by more than
+        (kinetic + stored) / weight: short of every edge's barrier, it cannot tip over one.
+        Uses the state of :meth:`distance`, and its value ``distance`` [m].
+        """
+        if not np.all(self.sim.footpad_modes() == MODE_STICK):
+            return False
+        free = float(pin.computeKineticEnergy(self.model, self.data, q, v))
+        free += self.sim.stored_energy(q)
+        # A quick refusal, before the hull: tipping over the nearest edge raises the centre of
+        # mass by about the stability distance or less (exactly at most that over a level
+        # edge). Refusing can only delay a certificate, never give a wrong one.
+        if free * CERTIFICATE_MARGIN >= 2.0 * self.weight * distance:
+            return False
+        barrier = self.weight * tipping_barrier(self.com, self.feet)
+        if free * CERTIFICATE_MARGIN < barrier:
+            self.certified_at = t
+            self.margin_j = barrier / CERTIFICATE_MARGIN - free
+            return True
+        return False
 
     def __call__(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64]) -> bool:
+        start = time.perf_counter()
+        try:
+            return self._check(t, q, v)
+        finally:
+            self.check_time_s += time.perf_counter() - start
+
+    def _check(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64]) -> bool:
         self.checks += 1
         if self.deadline is not None and time.perf_counter() > self.deadline:
             raise TaskTimeout(f"the simulation ran past its wall-clock budget at t = {t:.4g} s")
@@ -159,7 +281,10 @@ class _Watch:
             self.reason = OVERTURNED
             self.overturn_time = t
             return True
-        if float(np.max(np.abs(v))) < self.settle_speed:
+        if self.certify and self.checks % CERTIFICATE_EVERY == 0 and self.certified(t, q, v, d):
+            self.reason = "certified"
+            return True
+        if self.settle_speed > 0.0 and float(np.max(np.abs(v))) < self.settle_speed:
             if self.calm_since is None:
                 self.calm_since = t
             elif t - self.calm_since >= self.settle_time - 1e-12:
@@ -170,13 +295,64 @@ class _Watch:
         return False
 
 
+#: Simulations kept per worker process, one per (vehicle, physics, slope, gear, step): a
+#: sweep lands each slope many times, and building the simulation and adapting the gear cost
+#: a sixth of a landing (benchmarks/bench_boundary.py's profile). A run resets everything it
+#: reads (Simulation.run), so a reused simulation gives the bit-identical result.
+_SIMULATIONS: dict[tuple[int, int, float, float], tuple[Any, ...]] = {}
+#: Most simulations kept (the paper's map has 41 slopes).
+SIMULATIONS_KEPT = 64
+
+
+def _landing_setup(
+    vehicle: Vehicle, physics: Physics, slope_deg: float, vz: float, vy: float, dt: float
+) -> tuple[Simulation, _Watch, Any]:
+    """The simulation of a slope (kept), its watch, and the touchdown state for (vz, vy)."""
+    key = (id(vehicle), id(physics), float(slope_deg), float(dt))
+    kept = _SIMULATIONS.get(key)
+    if kept is None or kept[0] is not vehicle or kept[1] is not physics:
+        terrain = terrain_for(slope_deg)
+        gravity = physics.gravity or STANDARD_GRAVITY
+        state, targets = touchdown_state(
+            vehicle, terrain, vz=0.0, start="touchdown", gravity=gravity
+        )
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", StableStepWarning)
+            sim = Simulation(vehicle, terrain, physics, dt=dt, targets=targets)
+        watch = _Watch(sim, 0.0, 0.0, None)
+        if len(_SIMULATIONS) >= SIMULATIONS_KEPT:
+            _SIMULATIONS.pop(next(iter(_SIMULATIONS)))
+        # vehicle and physics are kept in the value too: their ids cannot be reused meanwhile
+        kept = (vehicle, physics, sim, watch, state)
+        _SIMULATIONS[key] = kept
+    _, _, sim, watch, state = kept
+    v = state.v.copy()
+    # touchdown_state's velocity: vy along +y, vz down (the base is level at touchdown)
+    v[1] = vy
+    v[2] = -vz
+    return sim, watch, type(state)(state.t, state.q.copy(), v)
+
+
 def _vehicle(params: dict[str, Any] | None, gear: str) -> Vehicle:
     from uavland.vehicle.params import VehicleParams
 
+    if params is None:
+        return _paper_vehicle(gear)
     return Vehicle.paper(
         gear=gear,  # type: ignore[arg-type]
-        params=None if params is None else VehicleParams.from_dict(params),
+        params=VehicleParams.from_dict(params),
     )
+
+
+@functools.lru_cache(maxsize=2)
+def _paper_vehicle(gear: str) -> Vehicle:
+    """The paper's vehicle with a gear, built once per process (its simulations are kept)."""
+    return Vehicle.paper(gear=gear)  # type: ignore[arg-type]
+
+
+@functools.lru_cache(maxsize=1)
+def _paper_physics() -> Physics:
+    return Physics.paper()
 
 
 def simulate_landing(
@@ -192,6 +368,8 @@ def simulate_landing(
     settle_speed: float = SETTLE_SPEED,
     settle_time: float = SETTLE_TIME_S,
     timeout: float | None = None,
+    certify: bool = True,
+    profile: dict[str, float] | None = None,
 ) -> tuple[str, dict[str, Any]]:
     """Simulate one landing from touchdown and classify it (see the module docstring).
 
@@ -204,10 +382,15 @@ def simulate_landing(
         physics: The physics (default :meth:`Physics.paper`).
         dt: Time step [s].
         duration: Longest simulated time [s].
-        settle_speed: Early stop once every velocity stays below this [m/s or rad/s]; 0
-            disables the settling stop.
+        settle_speed: Stop once every velocity stays below this [m/s or rad/s]; 0 (the
+            default) disables the settling stop.
         settle_time: ... for this long [s].
         timeout: Wall-clock budget of the run [s] (None: unlimited).
+        certify: Also stop as stable as soon as the energy certificate holds
+            (:meth:`_Watch.certified`, docs/boundary.rst).
+        profile: If given, where the wall time went is added to it [s], by piece
+            (``set_up``, ``stepping``, ``stop_checks``, ``trajectory``, ``result``): kept out
+            of the metrics, which are the same on every executor.
 
     Returns:
         The outcome (one of :data:`OUTCOMES`) and a dictionary of metrics (plain values).
@@ -217,16 +400,12 @@ def simulate_landing(
     metrics: dict[str, Any] = {"excluded": is_excluded(slope_deg, vy, vz)}
     try:
         v = vehicle if vehicle is not None else _vehicle(None, gear)
-        physics = physics or Physics.paper()
-        terrain = terrain_for(slope_deg)
-        state, targets = touchdown_state(
-            v, terrain, vz=vz, vy=vy, start="touchdown", gravity=physics.gravity or STANDARD_GRAVITY
-        )
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", StableStepWarning)
-            sim = Simulation(v, terrain, physics, dt=dt, targets=targets)
-        watch = _Watch(sim, settle_speed, settle_time, deadline)
+        physics = physics or _paper_physics()
+        sim, watch, state = _landing_setup(v, physics, slope_deg, vz, vy, dt)
+        watch.reset(settle_speed, settle_time, deadline, certify)
+        set_up = time.perf_counter()
         traj = sim.run(state, duration, log_rate=CHECK_RATE_HZ, stop=watch)
+        ran = time.perf_counter()
     except AdaptationError as exc:
         metrics["message"] = str(exc)
         return BEYOND_LIMIT, metrics
@@ -244,12 +423,27 @@ def simulate_landing(
             watch.overturn_time = float(traj.time[-1])
     outcome = OVERTURNED if watch.reason == OVERTURNED else STABLE
     metrics.update(_trajectory_metrics(traj, vz))
+    # Where the landing's wall time went (benchmarks/bench_boundary.py's profile) [s]: the
+    # run's wall time beyond the engine's own (its meta) is building the Trajectory.
+    run_s = ran - set_up
+    engine_s = float(traj.meta.get("wall_time_s", run_s))
+    if profile is not None:
+        for piece, seconds in (
+            ("set_up", set_up - start),
+            ("stepping", max(0.0, engine_s - watch.check_time_s)),
+            ("stop_checks", watch.check_time_s),
+            ("trajectory", max(0.0, run_s - engine_s)),
+            ("result", time.perf_counter() - ran),
+        ):
+            profile[piece] = profile.get(piece, 0.0) + seconds
     metrics.update(
         {
             "overturned": outcome == OVERTURNED,
             "overturn_time_s": watch.overturn_time,
             "stop_reason": watch.reason,
             "min_stability_distance_m": float(watch.d_min),
+            "certified_at_s": watch.certified_at,
+            "certificate_margin_j": watch.margin_j,
             "simulated_time_s": float(traj.time[-1]),
             "steps": int(traj.meta["steps"]),
         }

@@ -250,6 +250,7 @@ class LandingTask(_Keyed):
         duration: Longest simulated time [s].
         settle_speed: Early-stop settling speed [m/s or rad/s].
         settle_time: Early-stop settling time [s].
+        certify: Stop as stable as soon as the energy certificate holds (docs/boundary.rst).
         version: uavland's version (part of the key).
     """
 
@@ -263,6 +264,7 @@ class LandingTask(_Keyed):
     duration: float = DURATION_S
     settle_speed: float = SETTLE_SPEED
     settle_time: float = SETTLE_TIME_S
+    certify: bool = True
     version: str = __version__
     _key: str = field(default="", init=False, repr=False, compare=False)
     _family: str = field(default="", init=False, repr=False, compare=False)
@@ -273,6 +275,8 @@ class LandingTask(_Keyed):
             if isinstance(value, bool) or not math.isfinite(float(value)):
                 raise ParameterError(name, f"must be a finite number, got {value!r}")
             object.__setattr__(self, name, float(value) + 0.0)
+        if not isinstance(self.certify, bool):
+            raise ParameterError("certify", f"must be True or False, got {self.certify!r}")
         if self.gear not in ("adaptive", "conventional"):
             raise ParameterError("gear", f"must be 'adaptive' or 'conventional', got {self.gear!r}")
         if self.vz < 0.0:
@@ -330,6 +334,8 @@ class LandingTask(_Keyed):
             "settle_time_s": self.settle_time,
             "version": self.version,
             "engine_revision": ENGINE_REVISION,
+            # only when on: a landing without the certificate keeps the key it always had
+            **({"certify": True} if self.certify else {}),
         }
 
     def with_point(self, slope_deg: float, vy: float) -> LandingTask:
@@ -345,6 +351,7 @@ class LandingTask(_Keyed):
             duration=self.duration,
             settle_speed=self.settle_speed,
             settle_time=self.settle_time,
+            certify=self.certify,
             version=self.version,
         )
 
@@ -379,6 +386,7 @@ class LandingTask(_Keyed):
             settle_speed=self.settle_speed,
             settle_time=self.settle_time,
             timeout=timeout,
+            certify=self.certify,
         )
 
 
