@@ -240,14 +240,28 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     import_meshcat()
     if args.html is not None:
         check_output(args.html, "--html", HTML_SUFFIXES)
+    chromium = size = None
+    if args.video is not None:
+        from uavland.viz.video import check_video_output, parse_size
+
+        size = parse_size(args.video_size)
+        chromium = check_video_output(args.video, size)  # before the work: path, tools
     replay = Replay.from_file(
-        args.trajectory, stride=args.stride, speed=args.speed, forces=not args.no_forces
+        args.trajectory,
+        stride=args.stride,
+        speed=args.speed,
+        fps=args.fps,
+        tolerance=args.tolerance,
+        forces=not args.no_forces,
+        stability=not args.no_stability,
     )
     html = args.html
-    if html is None and not args.open:
+    if html is None and not args.open and args.video is None:
         html = args.trajectory.with_suffix(".html")
     if html is not None:
         print(replay.save_html(html))
+    if args.video is not None and size is not None:
+        print(replay.save_video(args.video, size=size, fps=args.fps, chromium=chromium))
     if args.open:
         with replay:
             print(replay.open(host=args.host), flush=True)
@@ -494,7 +508,38 @@ def build_parser() -> argparse.ArgumentParser:
         default=1.0,
         help="playback speed: 1 real time, 0.1 ten times slower",
     )
+    p.add_argument(
+        "--fps",
+        type=float,
+        default=30.0,
+        help="display rate [frames per second of playback]: keyframes of the page, frames of "
+        "the --video",
+    )
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=1e-3,
+        metavar="M",
+        help="largest distance of an animated point from its logged position between "
+        "keyframes [m]; 0 keeps every sample",
+    )
     p.add_argument("--no-forces", action="store_true", help="do not draw the contact forces")
+    p.add_argument(
+        "--no-stability",
+        action="store_true",
+        help="do not draw the support polygon, the centre of mass and the stability distance",
+    )
+    p.add_argument(
+        "--video",
+        type=Path,
+        help="render a video (.mp4 or .gif) in headless Chromium (needs uavland[video])",
+    )
+    p.add_argument(
+        "--video-size",
+        default="1280x720",
+        metavar="WxH",
+        help="size of the --video [px] (even sides for .mp4)",
+    )
     p.set_defaults(func=_cmd_replay)
 
     p = sub.add_parser(

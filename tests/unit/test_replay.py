@@ -45,9 +45,12 @@ from uavland.viz.meshcat import (  # noqa: E402
     vehicle_from_meta,
 )
 
-# Placements go through forward kinematics twice (ours and Pinocchio's) and msgpack's float64:
-# a few ulp of the ~1 m lever arms; 1e-12 leaves room and still catches any wrong frame.
+# Placements go through forward kinematics twice (ours and Pinocchio's): a few ulp of the ~1 m
+# lever arms; 1e-12 leaves room and still catches any wrong frame.
 PLACEMENT_TOL = 1e-12
+# The animation's values are float32 (what three.js keeps): 6e-8 relative on ~1 m positions and
+# unit quaternions, composed with a static float64 placement; 1e-6 m leaves room.
+FLOAT32_TOL = 1e-6
 # Terrain geometry: sums and products of a few O(1) numbers.
 GEOMETRY_TOL = 1e-12
 DURATION_S = 0.2  # a short drop: touchdown at ~0.15 s, so the forces are on too
@@ -125,16 +128,31 @@ def _clips(commands: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     return {a["path"]: a["clip"] for a in animation["animations"]}
 
 
-def _track(clip: dict[str, Any], name: str) -> list[dict[str, Any]]:
-    return next(t for t in clip["tracks"] if t["name"] == f".{name}")["keys"]
+def _float32(ext: Any) -> np.ndarray:
+    assert isinstance(ext, umsgpack.Ext) and ext.type == 0x17  # a Float32Array
+    return np.frombuffer(ext.data, dtype=np.float32).astype(float)
+
+
+def _times(clip: dict[str, Any], name: str) -> np.ndarray:
+    """A track's keyframe times (simulated seconds since the first sample)."""
+    return _float32(next(t for t in clip["tracks"] if t["name"] == name)["times"])
+
+
+def _track(clip: dict[str, Any], name: str) -> np.ndarray:
+    """A track's values, one row per keyframe (three.js's ``times``/``values`` arrays)."""
+    track = next(t for t in clip["tracks"] if t["name"].endswith(f".{name}"))
+    times = _float32(track["times"])
+    if track["type"] == "bool":
+        return np.array(track["values"], dtype=bool)
+    return _float32(track["values"]).reshape(times.size, -1)
 
 
 def _keyframe(clip: dict[str, Any], k: int) -> np.ndarray:
     """The node's placement at keyframe k, from its position and quaternion tracks."""
-    x, y, z, w = _track(clip, "quaternion")[k]["value"]
+    x, y, z, w = _track(clip, "quaternion")[k]
     out = np.eye(4)
-    out[:3, :3] = pin.Quaternion(w, x, y, z).toRotationMatrix()
-    out[:3, 3] = _track(clip, "position")[k]["value"]
+    out[:3, :3] = pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
+    out[:3, 3] = _track(clip, "position")[k]
     return out
 
 
@@ -167,16 +185,19 @@ def test_page_names_the_vehicle_frames(page: str, drop: LandingResult) -> None:
     assert any(p.startswith(f"{ROOT_PATH}/terrain/") for p in drawn)
 
 
-def test_page_holds_one_keyframe_per_sample(page: str, drop: LandingResult) -> None:
-    assert len(drop.trajectory) == N_SAMPLES
+def test_page_keyframes_are_the_replays(page: str, saved: Path) -> None:
+    replay = Replay.from_file(saved)
+    assert 2 < replay.n_frames < N_SAMPLES  # display rate plus what the tolerance needs
     for clip in _clips(_commands(page)).values():
-        assert clip["fps"] == pytest.approx(1000.0)  # the log rate: real time
-        for track in clip["tracks"]:
-            times = [key["time"] for key in track["keys"]]
-            assert times == pytest.approx(np.arange(N_SAMPLES))
+        assert clip["fps"] == pytest.approx(1.0)  # the playback speed: real time
+    clip = _clips(_commands(page))[f"{ROOT_PATH}/vehicle/root_joint"]
+    np.testing.assert_allclose(_times(clip, ".position"), replay.keyframe_times, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(
+        replay.keyframe_times, replay.times - replay.times[0], rtol=0, atol=1e-12
+    )
 
 
-def test_page_transforms_match_pinocchio(page: str, drop: LandingResult) -> None:
+def test_page_transforms_match_pinocchio(page: str, saved: Path, drop: LandingResult) -> None:
     commands = _commands(page)
     clips = _clips(commands)
     static = {c["path"]: _matrix(c) for c in _of_type(commands, "set_transform")}
@@ -186,8 +207,9 @@ def test_page_transforms_match_pinocchio(page: str, drop: LandingResult) -> None
     gdata = gmodel.createData()
     names = ("fuselage_0", "leg1_tibia_0", "leg2_shock_absorber_0", "leg3_footpad_0")
     q_log = drop.trajectory.q
-    for k in (0, N_SAMPLES // 2, N_SAMPLES - 1):
-        pin.updateGeometryPlacements(model, data, gmodel, gdata, q_log[k])
+    index = Replay.from_file(saved).sample_index
+    for k in (0, index.size // 2, index.size - 1):
+        pin.updateGeometryPlacements(model, data, gmodel, gdata, q_log[index[k]])
         for name in names:
             gid = gmodel.getGeometryId(name)
             geometry = gmodel.geometryObjects[gid]
@@ -197,11 +219,12 @@ def test_page_transforms_match_pinocchio(page: str, drop: LandingResult) -> None
             expected = gdata.oMg[gid].homogeneous
             if type(geometry.geometry).__name__ == "Cylinder":
                 expected[:3, :3] = expected[:3, :3] @ Y_TO_Z
-            np.testing.assert_allclose(drawn, expected, rtol=0, atol=PLACEMENT_TOL)
+            np.testing.assert_allclose(drawn, expected, rtol=0, atol=FLOAT32_TOL)
 
 
 def test_joint_placements_match_frames_forward_kinematics(drop: LandingResult) -> None:
-    replay = Replay(drop.trajectory)
+    replay = Replay(drop.trajectory, tolerance=0.0)  # every sample a keyframe
+    np.testing.assert_array_equal(replay.sample_index, np.arange(N_SAMPLES))
     placements = replay.joint_placements()
     geometries = replay.geometry_placements()
     model = drop.vehicle.model
@@ -221,38 +244,49 @@ def test_joint_placements_match_frames_forward_kinematics(drop: LandingResult) -
             )
 
 
-def test_force_arrows_follow_the_contact_forces(page: str, drop: LandingResult) -> None:
-    clips = _clips(_commands(page))
+def test_force_arrows_follow_the_contact_forces(drop: LandingResult) -> None:
+    replay = Replay(drop.trajectory, tolerance=0.0)  # every sample a keyframe
+    clips = _clips(_commands(replay.static_html()))
     tr = drop.trajectory
     forces = tr.contact_force
     magnitude = np.linalg.norm(forces, axis=-1)
     scale = replay_mod.DEFAULT_LONGEST_ARROW_M / magnitude.max()
+    assert replay.arrow_scale == pytest.approx(scale, rel=1e-12)
     k_peak = int(np.argmax(magnitude[:, 0]))
     assert magnitude[0].max() == 0.0 and magnitude[k_peak, 0] > 0.0  # in the air, then landed
     clip = clips[f"{ROOT_PATH}/forces/{drop.vehicle.footpads[0].name}"]
-    assert max(key["value"][1] for key in _track(clip, "scale")) == pytest.approx(
-        scale * magnitude[:, 0].max(), rel=1e-12
-    )
-    np.testing.assert_allclose(_track(clip, "scale")[0]["value"], [replay_mod._HIDDEN_SCALE] * 3)
-    sx, sy, sz = _track(clip, "scale")[k_peak]["value"]
-    assert (sx, sz) == (1.0, 1.0) and sy == pytest.approx(scale * magnitude[k_peak, 0], rel=1e-12)
+    sizes = _track(clip, "scale")
+    assert sizes[:, 1].max() == pytest.approx(scale * magnitude[:, 0].max(), rel=1e-6)
+    np.testing.assert_allclose(sizes[0], [replay_mod._HIDDEN_SCALE] * 3, rtol=1e-6)
+    sx, sy, sz = sizes[k_peak]
+    assert (sx, sz) == (1.0, 1.0) and sy == pytest.approx(scale * magnitude[k_peak, 0], rel=1e-6)
     arrow = _keyframe(clip, k_peak)
     np.testing.assert_allclose(
-        arrow[:3, 1], forces[k_peak, 0] / magnitude[k_peak, 0], rtol=0, atol=1e-12
+        arrow[:3, 1], forces[k_peak, 0] / magnitude[k_peak, 0], rtol=0, atol=FLOAT32_TOL
     )
     # The arrow starts on the sole: the sphere's centre minus its radius along the normal.
     radius = drop.vehicle.footpads[0].radius
     sole = tr.footpad_positions[k_peak, 0] - radius * tr.contact_normal[k_peak, 0]
-    np.testing.assert_allclose(arrow[:3, 3], sole, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(arrow[:3, 3], sole, rtol=0, atol=FLOAT32_TOL)
+    # Drawn over the legs: unlit, no depth test, in a colour of their own.
+    shapes = [c for c in _of_type(_commands(replay.static_html()), "set_object")]
+    heads = [c for c in shapes if c["path"].startswith(f"{ROOT_PATH}/forces/")]
+    assert len(heads) == 2 * drop.vehicle.n_footpads  # shaft and head
+    for command in heads:
+        (material,) = command["object"]["materials"]
+        assert material["type"] == "MeshBasicMaterial" and material["depthTest"] is False
+        assert material["color"] == 0xFF00FF
 
 
 def test_html_javascript_parses(page: str, tmp_path: Path) -> None:
     node = shutil.which("node")
     if node is None:
         pytest.skip("node is not installed")
-    script = page.split("<script>")[2].split("</script>")[0]
-    (tmp_path / "page.js").write_text(script)
-    subprocess.run([node, "--check", str(tmp_path / "page.js")], check=True, timeout=60)
+    scripts = [part.split("</script>")[0] for part in page.split("<script>")[2:]]
+    assert len(scripts) == 2  # the commands, the readout
+    for i, script in enumerate(scripts):
+        (tmp_path / f"page{i}.js").write_text(script)
+        subprocess.run([node, "--check", str(tmp_path / f"page{i}.js")], check=True, timeout=60)
 
 
 # ------------------------------------------------------------------------------------------
@@ -288,10 +322,10 @@ def test_locked_trajectory_replays(locked_drop: LandingResult, tmp_path: Path) -
                 atol=PLACEMENT_TOL,
             )
     path = tr.save(tmp_path / "locked.npz")
-    text = Replay.from_file(path).save_html(tmp_path / "locked.html").read_text()
-    clips = _clips(_commands(text))
+    replay = Replay.from_file(path)
+    clips = _clips(_commands(replay.save_html(tmp_path / "locked.html").read_text()))
     knee = clips[f"{ROOT_PATH}/vehicle/leg2_knee"]
-    assert len(_track(knee, "position")) == len(tr)
+    assert len(_track(knee, "position")) == replay.n_frames
 
 
 def test_conventional_gear_animates_the_base_only(tmp_path: Path) -> None:
@@ -300,31 +334,37 @@ def test_conventional_gear_animates_the_base_only(tmp_path: Path) -> None:
     replay = Replay.from_file(path)
     assert replay.vehicle.gear == "conventional" and replay.animated_joints == (1,)
     clips = _clips(_commands(replay.static_html()))
-    assert sorted(clips) == sorted(
-        [f"{ROOT_PATH}/vehicle/root_joint"]
+    assert sorted(p for p in clips if "/support/" not in p) == sorted(
+        [f"{ROOT_PATH}/vehicle/root_joint", f"{ROOT_PATH}/com/marker", f"{ROOT_PATH}/com/plumb"]
         + [f"{ROOT_PATH}/forces/{f.name}" for f in replay.vehicle.footpads]
     )
 
 
 def test_stride_keeps_the_last_sample(drop: LandingResult) -> None:
-    replay = Replay(drop.trajectory, stride=7, speed=0.5, forces=False)
+    replay = Replay(drop.trajectory, stride=7, speed=0.5, forces=False, tolerance=0.0)
     expected = np.r_[np.arange(0, N_SAMPLES, 7), N_SAMPLES - 1]
-    np.testing.assert_array_equal(replay.sample_index, expected)
-    np.testing.assert_allclose(replay.keyframe_times, expected, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(replay.candidate_index, expected)
+    np.testing.assert_array_equal(replay.sample_index, expected)  # tolerance 0: all of them
+    np.testing.assert_allclose(replay.keyframe_times, expected * 1e-3, rtol=0, atol=1e-9)
     np.testing.assert_array_equal(replay.times, drop.trajectory.time[expected])
-    assert replay.frame_rate == pytest.approx(500.0)  # half speed
     clips = _clips(_commands(replay.static_html()))
     assert not any("/forces/" in path for path in clips)
-    for clip in clips.values():
-        assert len(_track(clip, "position")) == expected.size
+    for path, clip in clips.items():
+        assert clip["fps"] == pytest.approx(0.5)  # half speed: three.js divides times by it
+        if "/support/" not in path:
+            assert len(_track(clip, "position")) == expected.size
+    # With a tolerance, the keyframes are among the considered samples.
+    decimated = Replay(drop.trajectory, stride=7)
+    assert set(decimated.sample_index) <= set(expected)
+    assert decimated.sample_index[-1] == N_SAMPLES - 1
 
 
 def test_a_given_force_scale_is_used(drop: LandingResult) -> None:
-    replay = Replay(drop.trajectory, force_scale=1e-3)
+    replay = Replay(drop.trajectory, force_scale=1e-3, tolerance=0.0)
     clip = _clips(_commands(replay.static_html()))[f"{ROOT_PATH}/forces/leg2_footpad_contact"]
-    lengths = [key["value"][1] for key in _track(clip, "scale")]
+    lengths = _track(clip, "scale")[:, 1]
     peak = np.linalg.norm(drop.trajectory.contact_force[:, 1], axis=-1).max()
-    assert max(lengths) == pytest.approx(1e-3 * peak, rel=1e-12)
+    assert max(lengths) == pytest.approx(1e-3 * peak, rel=1e-6)
 
 
 @pytest.mark.parametrize(
@@ -335,6 +375,11 @@ def test_a_given_force_scale_is_used(drop: LandingResult) -> None:
         ({"speed": 0.0}, "speed"),
         ({"speed": math.nan}, "speed"),
         ({"force_scale": -1.0}, "force_scale"),
+        ({"fps": 0.0}, "fps"),
+        ({"fps": math.inf}, "fps"),
+        ({"tolerance": -1e-3}, "tolerance"),
+        ({"tolerance": math.nan}, "tolerance"),
+        ({"speed": True}, "speed"),
     ],
 )
 def test_bad_options_are_rejected(drop: LandingResult, kwargs: dict[str, Any], field: str) -> None:
@@ -379,6 +424,294 @@ def test_without_terrain_the_grid_stays(saved: Path) -> None:
     commands = _commands(Replay(tr).static_html())
     assert not any("/terrain/" in c["path"] for c in _of_type(commands, "set_object"))
     assert not any(c["path"] == "/Grid" for c in _of_type(commands, "set_property"))
+
+
+# ------------------------------------------------------------------------------------------
+# keyframes: display rate, tolerance, file size
+# ------------------------------------------------------------------------------------------
+
+
+def _interpolate_like_threejs(times: np.ndarray, values: np.ndarray, t: float) -> np.ndarray:
+    """Linear interpolation between keyframes (three.js's LinearInterpolant)."""
+    return np.array([np.interp(t, times, values[:, i]) for i in range(values.shape[1])])
+
+
+def _slerp_like_threejs(times: np.ndarray, quats: np.ndarray, t: float) -> pin.Quaternion:
+    j = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 2))
+    w = float(np.clip((t - times[j]) / (times[j + 1] - times[j]), 0.0, 1.0))
+    qa = pin.Quaternion(*np.roll(quats[j], 1)).normalized()  # (w, x, y, z)
+    qb = pin.Quaternion(*np.roll(quats[j + 1], 1)).normalized()
+    return qa.slerp(w, qb)
+
+
+def test_keyframes_reproduce_every_sample_within_tolerance(page: str, drop: LandingResult) -> None:
+    """No visible loss: between keyframes, the viewer's interpolation stays within 1 mm."""
+    clips = _clips(_commands(page))
+    tr = drop.trajectory
+    model = drop.vehicle.model
+    data = model.createData()
+    # Rotations count with the vehicle's reach (footpads from the base, 0.53 m) as lever arm.
+    lever = np.linalg.norm(tr.footpad_positions[0] - tr.q[0, :3], axis=-1).max()
+    t_rel = tr.time - tr.time[0]
+    worst = 0.0
+    joints = list(model.names[1:])  # the base and the 16 leg joints
+    for k in range(N_SAMPLES):
+        pin.forwardKinematics(model, data, tr.q[k])
+        for joint in joints:
+            clip = clips[f"{ROOT_PATH}/vehicle/{joint}"]
+            times = _times(clip, ".position")
+            position = _interpolate_like_threejs(times, _track(clip, "position"), t_rel[k])
+            quat = _slerp_like_threejs(times, _track(clip, "quaternion"), t_rel[k])
+            oMi = data.oMi[model.getJointId(joint)]
+            angle = np.linalg.norm(pin.log3(quat.toRotationMatrix().T @ oMi.rotation))
+            worst = max(worst, np.linalg.norm(position - oMi.translation), angle * lever)
+        com_clip = clips[f"{ROOT_PATH}/com/marker"]
+        com = _interpolate_like_threejs(
+            _times(com_clip, ".position"), _track(com_clip, "position"), t_rel[k]
+        )
+        worst = max(worst, np.linalg.norm(com - tr.com[k]))
+    assert worst <= replay_mod.DEFAULT_TOLERANCE_M + FLOAT32_TOL, worst
+
+
+def test_arrow_lengths_within_tolerance(page: str, drop: LandingResult) -> None:
+    clips = _clips(_commands(page))
+    tr = drop.trajectory
+    magnitude = np.linalg.norm(tr.contact_force, axis=-1)
+    scale = replay_mod.DEFAULT_LONGEST_ARROW_M / magnitude.max()
+    t_rel = tr.time - tr.time[0]
+    for i, footpad in enumerate(drop.vehicle.footpads):
+        clip = clips[f"{ROOT_PATH}/forces/{footpad.name}"]
+        times, sizes = _times(clip, ".scale"), _track(clip, "scale")
+        drawn = np.interp(t_rel, times, sizes[:, 1])
+        logged = np.where(magnitude[:, i] > 0, scale * magnitude[:, i], replay_mod._HIDDEN_SCALE)
+        assert np.abs(drawn - logged).max() <= replay_mod.DEFAULT_TOLERANCE_M + FLOAT32_TOL
+
+
+@pytest.mark.parametrize(("speed", "fps"), [(1.0, 30.0), (0.25, 60.0)])
+def test_keyframes_at_the_display_rate(drop: LandingResult, speed: float, fps: float) -> None:
+    replay = Replay(drop.trajectory, speed=speed, fps=fps)
+    gaps = np.diff(replay.keyframe_times)
+    # At least one keyframe per display frame of playback: speed / fps simulated seconds,
+    # rounded to the logged samples (1 ms).
+    assert gaps.max() <= speed / fps + 1e-3 + 1e-9
+    assert replay.n_frames < N_SAMPLES
+
+
+def test_select_keyframes_bounds_the_error() -> None:
+    rng = np.random.default_rng(12)
+    times = np.linspace(0.0, 1.0, 1001)  # [s]
+    spike = np.exp(-(((times - 0.4123) / 0.004) ** 2))  # a 4 ms force peak
+    values = np.stack(
+        [0.3 * np.sin(2 * np.pi * times), 0.05 * spike, 0.01 * rng.standard_normal(1) * times],
+        axis=-1,
+    )[:, None, :]  # [m]
+    tolerance = 1e-3
+    keys = replay_mod.select_keyframes(times, 0.1, tolerance, [values])
+    assert keys[0] == 0 and keys[-1] == times.size - 1 and np.all(np.diff(keys) > 0)
+    for i in range(3):
+        drawn = np.interp(times, times[keys], values[keys, 0, i])
+        assert np.abs(drawn - values[:, 0, i]).max() <= tolerance
+    assert int(np.argmax(spike)) in set(keys)  # the peak is kept
+    assert set(np.searchsorted(times, np.arange(0.0, 1.0, 0.1))) <= set(keys)  # display rate
+    assert keys.size < 100
+    np.testing.assert_array_equal(
+        replay_mod.select_keyframes(times, 0.1, 0.0, [values]), range(1001)
+    )
+    np.testing.assert_array_equal(replay_mod.select_keyframes(times[:2], 0.1, 1e-3), [0, 1])
+
+
+#: The issue's bound for the default page of a 2 s drop [bytes].
+MAX_PAGE_BYTES = 1_500_000
+
+
+def test_the_page_of_a_two_second_drop_is_at_most_1_5_mb(tmp_path: Path) -> None:
+    """What ``uavland drop --terrain step:0.05 --duration 2 --save`` then ``replay`` writes."""
+    result = drop_test(None, Step(step_height=0.05), vz=1.5, duration=2.0)
+    path = Replay(result.trajectory, result.vehicle, result.terrain).save_html(tmp_path / "r.html")
+    assert path.stat().st_size <= MAX_PAGE_BYTES, path.stat().st_size
+    exact = Replay(result.trajectory, result.vehicle, result.terrain, stride=10, tolerance=0.0)
+    assert exact.n_frames == 201  # stride 10 of 2001 samples: what 1.59 MB held before
+
+
+# ------------------------------------------------------------------------------------------
+# the stability criterion
+# ------------------------------------------------------------------------------------------
+
+
+def test_stability_color_runs_red_yellow_green() -> None:
+    red, yellow, green = (np.array(c) for c in replay_mod.STABILITY_COLORS)
+    colors = replay_mod.stability_color([-0.1, 0.0, 0.1, 0.2, 0.3, math.nan], 0.2)
+    np.testing.assert_allclose(colors[:2], [red, red])
+    np.testing.assert_allclose(colors[2], yellow)
+    np.testing.assert_allclose(colors[3:5], [green, green])
+    np.testing.assert_allclose(colors[5], replay_mod._UNDEFINED_RGB)
+    np.testing.assert_allclose(replay_mod.stability_color(0.05, 0.2), 0.5 * (red + yellow))
+    with pytest.raises(ParameterError, match="full_scale"):
+        replay_mod.stability_color(0.1, 0.0)
+
+
+def test_stability_distance_is_the_drop_metric(drop: LandingResult) -> None:
+    from uavland.stability import stability_history
+
+    replay = Replay(drop.trajectory)
+    tr = drop.trajectory
+    history = stability_history(tr.time, tr.footpad_positions, tr.com)
+    np.testing.assert_allclose(
+        replay.stability_distances(), history.d_min[replay.sample_index], rtol=0, atol=1e-15
+    )
+    assert replay.stability_reference == pytest.approx(history.d_min.max(), rel=1e-12)
+    assert history.d_min.min() == pytest.approx(drop.metrics["min_stability_distance_m"])
+
+
+def test_support_polygons_follow_the_contacts(drop: LandingResult) -> None:
+    from uavland.stability import convex_hull_ccw
+
+    replay = Replay(drop.trajectory)
+    tr = drop.trajectory
+    active = tr.contact_active
+    polygons = replay.support_polygons()
+    assert polygons and polygons[0].start > 0  # in the air first: no polygon
+    step = drop.terrain
+    assert isinstance(step, Step)
+    radii = np.array([f.radius for f in drop.vehicle.footpads])
+    for polygon in polygons:
+        feet = list(polygon.footpads)
+        assert np.all(active[polygon.start : polygon.stop, feet])
+        assert not np.any(np.delete(active[polygon.start : polygon.stop], feet, axis=1))
+        soles = (
+            tr.footpad_positions[polygon.start] - radii[:, None] * tr.contact_normal[polygon.start]
+        )
+        if len(feet) >= 3:
+            np.testing.assert_allclose(
+                polygon.hull, convex_hull_ccw(soles[feet, :2]), rtol=0, atol=1e-12
+            )
+        # On the ground: the step cuts the polygon at its edge, each piece flat on its tread.
+        area = 0.0
+        for piece in polygon.pieces:
+            z = piece[:, 2] - replay_mod.GROUND_LIFT_M
+            np.testing.assert_allclose(z, z[0], atol=1e-12)
+            s = step.signed_distance(piece[:, 0], piece[:, 1])
+            assert z[0] == pytest.approx(0.05 if s.mean() > 0 else 0.0)
+            x, y = piece[:, 0], piece[:, 1]
+            area += 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+        x, y = polygon.hull[:, 0], polygon.hull[:, 1]
+        hull_area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+        assert area == pytest.approx(hull_area, rel=1e-9)
+    k_017 = 170  # t = 0.17 s: all four footpads on the ground
+    (shown,) = [p for p in polygons if p.start <= k_017 < p.stop]
+    assert shown.footpads == (0, 1, 2, 3) and len(shown.pieces) == 2
+
+
+def test_page_shows_each_polygon_while_it_holds(page: str, drop: LandingResult) -> None:
+    replay = Replay(drop.trajectory)
+    clips = _clips(_commands(page))
+    t = drop.trajectory.time - drop.trajectory.time[0]
+    colors = replay_mod.stability_color(replay._d, replay.stability_reference)
+    for k, polygon in enumerate(replay.support_polygons()):
+        clip = clips[f"{ROOT_PATH}/support/{k}"]
+        times, shown = _times(clip, ".visible"), _track(clip, "visible")
+        for i in (polygon.start, polygon.stop - 1, polygon.start - 1, polygon.stop):
+            if 0 <= i < t.size:
+                at = int(np.searchsorted(times, t[i] + 1e-9, side="right") - 1)  # discrete
+                assert bool(shown[max(at, 0)]) == (polygon.start <= i < polygon.stop), (k, i)
+        color_track = next(tr for tr in clip["tracks"] if tr["name"].endswith(".material.color"))
+        uuid = color_track["name"].split(".")[0]
+        fill = next(
+            c
+            for c in _of_type(_commands(page), "set_object")
+            if c["path"] == f"{ROOT_PATH}/support/{k}/fill"
+        )
+        assert fill["object"]["object"]["uuid"] == uuid  # the track colours this polygon
+        times = _times(clip, uuid + ".material.color")
+        samples = np.round(times * 1e3).astype(int)
+        np.testing.assert_allclose(_track(clip, "color"), colors[samples], atol=1e-6)
+
+
+def test_com_marker_and_plumb_line(drop: LandingResult) -> None:
+    replay = Replay(drop.trajectory)
+    commands = _commands(replay.static_html())
+    clips = _clips(commands)
+    com = drop.trajectory.com[replay.sample_index]
+    np.testing.assert_allclose(_track(clips[f"{ROOT_PATH}/com/marker"], "position"), com, atol=1e-6)
+    plumb = clips[f"{ROOT_PATH}/com/plumb"]
+    ground = drop.terrain.height(com[:, 0], com[:, 1]) + replay_mod.GROUND_LIFT_M
+    np.testing.assert_allclose(
+        _track(plumb, "position"), np.column_stack([com[:, :2], ground]), atol=1e-6
+    )
+    np.testing.assert_allclose(_track(plumb, "scale")[:, 1], com[:, 2] - ground, atol=1e-6)
+    static = {c["path"]: _matrix(c) for c in _of_type(commands, "set_transform")}
+    # The node's y (the line's axis) is the world's z: the line is vertical (along gravity).
+    np.testing.assert_allclose(static[f"{ROOT_PATH}/com/plumb"][:3, 1], [0, 0, 1], atol=1e-15)
+
+
+def test_camera_frames_the_run(drop: LandingResult) -> None:
+    replay = Replay(drop.trajectory)
+    commands = _commands(replay.static_html())
+    centre, camera = replay.view()
+    static = {c["path"]: _matrix(c) for c in _of_type(commands, "set_transform")}
+    np.testing.assert_allclose(static[ROOT_PATH][:3, 3], -centre, atol=1e-12)
+    (prop,) = [
+        c
+        for c in _of_type(commands, "set_property")
+        if c["path"] == "/Cameras/default/rotated/<object>"
+    ]
+    np.testing.assert_allclose(prop["value"], [camera[0], camera[2], -camera[1]], atol=1e-12)
+    # Every joint over the run is in the view, and the vehicle fills most of its height.
+    half_fov = math.radians(replay_mod.CAMERA_FOV_DEG / 2)
+    points = replay.joint_placements()[:, 1:, :3, 3].reshape(-1, 3) - centre
+    rays = points - camera
+    cos = rays @ (-camera) / (np.linalg.norm(rays, axis=1) * np.linalg.norm(camera))
+    angles = np.arccos(np.clip(cos, -1, 1))
+    assert angles.max() < half_fov
+    assert angles.max() > 0.35 * half_fov  # not left small
+
+
+def test_page_readout(page: str, saved: Path) -> None:
+    for element in ("uavland-time", "uavland-speed", "uavland-d", "uavland-slider"):
+        assert f'id="{element}"' in page
+    text = re.search(r'<script id="uavland-data" type="application/json">(.*?)</script>', page)
+    assert text is not None
+    data = json.loads(text.group(1))
+    replay = Replay.from_file(saved)
+    assert data == json.loads(json.dumps(replay.overlay_data()))
+    assert data["speed"] == 1.0 and len(data["keys"]) == len(data["d"]) == replay.n_frames
+    assert data["duration"] == pytest.approx(DURATION_S)
+    assert [s[2] for s in data["support"]] == [len(p.footpads) for p in replay.support_polygons()]
+    assert "0.1 m = " in data["legend"]  # the arrows' scale
+
+
+def test_without_the_criterion(drop: LandingResult) -> None:
+    replay = Replay(drop.trajectory, stability=False, forces=False)
+    commands = _commands(replay.static_html())
+    drawn = {c["path"] for c in _of_type(commands, "set_object")}
+    assert not any("/com/" in p or "/support/" in p or "/forces/" in p for p in drawn)
+    assert replay.overlay_data()["stability"] is False
+
+
+def test_without_terrain_the_polygon_lies_on_the_soles(saved: Path) -> None:
+    tr = Trajectory.load(saved)
+    tr.meta["terrain_spec"] = None
+    replay = Replay(tr)
+    radii = np.array([f.radius for f in replay.vehicle.footpads])
+    for polygon in replay.support_polygons():
+        (piece,) = polygon.pieces
+        soles = (
+            tr.footpad_positions[polygon.start] - radii[:, None] * tr.contact_normal[polygon.start]
+        )
+        lowest = soles[list(polygon.footpads), 2].min()
+        np.testing.assert_allclose(piece[:, 2], lowest + replay_mod.GROUND_LIFT_M, atol=1e-12)
+
+
+def test_repr_html_is_an_iframe_of_the_page(drop: LandingResult) -> None:
+    import html
+
+    replay = Replay(drop.trajectory, stride=10)
+    out = replay._repr_html_()
+    match = re.fullmatch(r'<div [^>]*><iframe srcdoc="([^"]*)" [^>]*></iframe></div>', out)
+    assert match is not None
+    page = html.unescape(match.group(1))
+    assert page.startswith("<!DOCTYPE html>") and 'id="uavland-readout"' in page
+    assert len(_commands(page)) == len(_commands(replay.static_html()))
 
 
 # ------------------------------------------------------------------------------------------
@@ -495,21 +828,40 @@ def test_cli_replay_stride_speed_and_forces(
     saved: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     full, thin = tmp_path / "full.html", tmp_path / "thin.html"
-    assert main(["replay", str(saved), "--html", str(full)]) == EXIT_OK
-    args = ["--stride", "10", "--speed", "0.5", "--no-forces", "--html", str(thin)]
-    assert main(["replay", str(saved), *args]) == EXIT_OK
+    assert main(["replay", str(saved), "--html", str(full), "--tolerance", "0"]) == EXIT_OK
+    args = ["--stride", "10", "--speed", "0.5", "--no-forces", "--no-stability"]
+    assert main(["replay", str(saved), *args, "--tolerance", "0", "--html", str(thin)]) == 0
     capsys.readouterr()
     clips_full = _clips(_commands(full.read_text()))
     clips_thin = _clips(_commands(thin.read_text()))
     n = len(Trajectory.load(saved))
     expected = len(range(0, n, 10)) + (0 if (n - 1) % 10 == 0 else 1)  # the last one always
-    body = next(iter(k for k in clips_thin if "/forces/" not in k))
+    body = f"{ROOT_PATH}/vehicle/root_joint"
     assert len(_track(clips_thin[body], "position")) == expected
+    assert len(_track(clips_full[body], "position")) == n
     assert clips_thin[body]["fps"] == pytest.approx(0.5 * clips_full[body]["fps"])
-    assert not any("/forces/" in k for k in clips_thin)
-    assert any("/forces/" in k for k in clips_full)
+    assert not any("/forces/" in k or "/com/" in k or "/support/" in k for k in clips_thin)
+    assert any("/forces/" in k for k in clips_full) and any("/support/" in k for k in clips_full)
     # ten times fewer keyframes; the viewer's bundle (~0.9 MB) is in both pages
     assert thin.stat().st_size < full.stat().st_size
+    # The default tolerance keeps fewer keyframes than every sample.
+    default = tmp_path / "default.html"
+    assert main(["replay", str(saved), "--html", str(default), "--fps", "60"]) == EXIT_OK
+    clip = _clips(_commands(default.read_text()))[body]
+    assert len(_track(clip, "position")) < n
+    assert default.stat().st_size < full.stat().st_size
+
+
+@pytest.mark.parametrize(
+    ("option", "value"), [("--fps", "0"), ("--tolerance", "-1"), ("--speed", "nan")]
+)
+def test_cli_replay_refuses_bad_rates(
+    saved: Path, option: str, value: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    target = tmp_path / "never.html"
+    assert main(["replay", str(saved), option, value, "--html", str(target)]) == EXIT_BAD_INPUT
+    assert option.lstrip("-") in _one_line_error(capsys.readouterr().err)
+    assert not target.exists()
 
 
 @pytest.mark.parametrize("stride", ["0", "-2", "x"])
@@ -601,13 +953,13 @@ def test_cli_drop_html(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> No
     commands = _commands(target.read_text())
     assert any(c["path"] == f"{ROOT_PATH}/terrain/plane" for c in _of_type(commands, "set_object"))
     clip = _clips(commands)[f"{ROOT_PATH}/vehicle/root_joint"]
-    assert len(_track(clip, "position")) == N_SAMPLES
+    assert 2 < len(_track(clip, "position")) < N_SAMPLES  # decimated within the tolerance
     assert main(argv) == EXIT_OK
     assert f"replay: {target}" in capsys.readouterr().out
     assert main([*argv, "--html-stride", "4"]) == EXIT_OK
     clip = _clips(_commands(target.read_text()))[f"{ROOT_PATH}/vehicle/root_joint"]
-    expected = len(range(0, N_SAMPLES, 4)) + (0 if (N_SAMPLES - 1) % 4 == 0 else 1)
-    assert len(_track(clip, "position")) == expected
+    times = np.round(_times(clip, ".position") * 1e3).astype(int)  # [ms] = samples
+    assert times[-1] == N_SAMPLES - 1 and set(times[:-1]) <= set(range(0, N_SAMPLES, 4))
 
 
 # ------------------------------------------------------------------------------------------
