@@ -980,6 +980,8 @@ class Simulation:
             self.refresh_effective_masses(q)
             refreshed_at = q.copy()
         status = self._compute(packed, a, False)
+        min_radius = float(np.min(radius)) if radius.size else math.inf
+        stepping = 0.0  # time in the compiled step and the effective-mass refresh [s]
         n_logged = 0
         reason = "duration"
         calm_since: float | None = None
@@ -1005,7 +1007,9 @@ class Simulation:
                 log_sg[n_logged] = self._starget
                 n_logged += 1
                 next_log = min(k + log_every, n_steps)
-                if np.any(cout[:, K.C_DEPTH] > radius):
+                # the kernel's largest depth first: one float, the footpads only past the least
+                # radius
+                if energy[K.E_MAXDEPTH] > min_radius and np.any(cout[:, K.C_DEPTH] > radius):
                     worst_pad = int(np.argmax(cout[:, K.C_DEPTH] - radius))
                     raise ContactError(
                         f"footpad {self.vehicle.footpads[worst_pad].name} tunnelled "
@@ -1032,7 +1036,9 @@ class Simulation:
                 if energy[K.E_MAXDEPTH] > -CONTACT_PROXIMITY_M and (
                     refreshed_at is None or _moved(q, refreshed_at)
                 ):
+                    started = time.perf_counter()
                     self.refresh_effective_masses(q)
+                    stepping += time.perf_counter() - started
                     refreshed_at = q.copy()
                 next_refresh = k + refresh_every
             if k == next_control and controller is not None:
@@ -1041,6 +1047,7 @@ class Simulation:
             # The hot loop, up to the next log, refresh or control call: one compiled call for
             # the whole block, or the reference path's calls step by step.
             block = min(next_log, next_refresh, next_control) - k
+            started = time.perf_counter()
             if compiled:
                 failed = compiled_advance(packed, a, ints, reals, work, block)
                 status = int(energy[K.E_STATUS]) if failed else K.STATUS_OK
@@ -1052,6 +1059,7 @@ class Simulation:
                     status = self._compute(packed, a, True)
                     if status:
                         break
+            stepping += time.perf_counter() - started
         wall = time.perf_counter() - wall
         s = slice(0, n_logged)
         peaks = self._peak.copy()
@@ -1073,6 +1081,7 @@ class Simulation:
             touchdown_time=touch,
             steps=k,
             wall_time=wall,
+            stepping_time=stepping,
             stop_reason=reason,
             log_rate=1.0 / (log_every * dt),
         )

@@ -131,12 +131,14 @@ class Trajectory:
         q, v = logged["q"], logged["v"]
         n = q.shape[0]
         kinetic = np.empty(n)
-        potential = np.empty(n)
         com = np.empty((n, 3))
         for i in range(n):
+            # one forward kinematics a sample: the kinetic energy's, which the centre of mass
+            # then reads
             kinetic[i] = pin.computeKineticEnergy(model, data, q[i], v[i])
-            potential[i] = pin.computePotentialEnergy(model, data, q[i])
-            com[i] = pin.centerOfMass(model, data, q[i], False)
+            com[i] = pin.centerOfMass(model, data, pin.KinematicLevel.POSITION, False)
+        # Pinocchio's potential energy in a uniform field, -m g . c, from the centre of mass
+        potential = -float(pin.computeTotalMass(model)) * (com @ np.asarray(model.gravity.linear))
         # Armature (implicit servo damping) is not physical inertia: remove its kinetic share.
         arm = np.asarray(model.armature)
         kinetic -= 0.5 * np.sum(arm * v * v, axis=1)
@@ -156,6 +158,8 @@ class Trajectory:
             "log_rate_hz": float(logged.get("log_rate", float("nan"))),
             "steps": int(logged["steps"]),
             "wall_time_s": float(logged["wall_time"]),
+            # of which the compiled steps and the effective-mass refreshes [s]
+            "stepping_time_s": float(logged.get("stepping_time", float("nan"))),
             "stop_reason": logged["stop_reason"],
             "vehicle": sim.vehicle.name,
             "gear": sim.vehicle.gear,

@@ -389,8 +389,10 @@ def simulate_landing(
         certify: Also stop as stable as soon as the energy certificate holds
             (:meth:`_Watch.certified`, docs/boundary.rst).
         profile: If given, where the wall time went is added to it [s], by piece
-            (``set_up``, ``stepping``, ``stop_checks``, ``trajectory``, ``result``): kept out
-            of the metrics, which are the same on every executor.
+            (``set_up``; ``stepping``: the compiled steps and the effective-mass refreshes;
+            ``logging``: the run's loop around them; ``stop_checks``; ``trajectory``: the
+            run's preparation and its Trajectory; ``result``): kept out of the metrics, which
+            are the same on every executor.
 
     Returns:
         The outcome (one of :data:`OUTCOMES`) and a dictionary of metrics (plain values).
@@ -427,10 +429,12 @@ def simulate_landing(
     # run's wall time beyond the engine's own (its meta) is building the Trajectory.
     run_s = ran - set_up
     engine_s = float(traj.meta.get("wall_time_s", run_s))
+    stepping_s = float(traj.meta.get("stepping_time_s", engine_s))
     if profile is not None:
         for piece, seconds in (
             ("set_up", set_up - start),
-            ("stepping", max(0.0, engine_s - watch.check_time_s)),
+            ("stepping", stepping_s),
+            ("logging", max(0.0, engine_s - stepping_s - watch.check_time_s)),
             ("stop_checks", watch.check_time_s),
             ("trajectory", max(0.0, run_s - engine_s)),
             ("result", time.perf_counter() - ran),
