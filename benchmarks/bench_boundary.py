@@ -62,6 +62,10 @@ TARGET_SPEEDUP = 1.8
 TARGET_OVERHEAD = 0.10
 #: Landings of part C at the least (the issue's held-out set).
 HELD_OUT = 1000
+#: Part D: lattice points landed around a transition the two searches place apart, at most,
+#: and the margin landed beyond them [m/s].
+FINE_POINTS = 60
+FINE_MARGIN_MPS = 0.002
 #: Landings of part P's sample, and of part E's per-task overhead.
 PROFILE_SAMPLE = 100
 OVERHEAD_TASKS = 2000
@@ -162,13 +166,44 @@ def exhaustive_check(result: Any, slopes: list[float], db: Path) -> dict[str, An
         found = {(t.vy_below_mps, t.vy_above_mps) for t in mine.transitions}
         for t in theirs.transitions:
             if (t.vy_below_mps, t.vy_above_mps) not in found:
-                missing.append({"slope_deg": mine.slope_deg, "transition": t.to_dict()})
+                missing.append(
+                    {
+                        "slope_deg": mine.slope_deg,
+                        "transition": t.to_dict(),
+                        **fine_structure(mine, t.vy_mps),
+                    }
+                )
     return {
         "exhaustive_landings": sum(b.evaluations for b in boundaries),
         "extra_landings_run": ran,
         "transitions": sum(len(b.transitions) for b in boundaries),
         "missing": missing,
         "wall_s": time.perf_counter() - t0,
+    }
+
+
+def fine_structure(boundary: Any, vy: float) -> dict[str, Any]:
+    """Every lattice point between a transition and the map's nearest one, landed.
+
+    Where the two searches' transitions differ, each bisection found *a* transition of its
+    bracket: when the outcome alternates at the lattice scale there, both are right and the
+    boundary is known to within that fine structure.
+    """
+    nearest = min(boundary.transitions, key=lambda t: abs(t.vy_mps - vy))
+    lo, hi = sorted((vy, nearest.vy_mps))
+    n0, n1 = round((lo - FINE_MARGIN_MPS) / 1e-3), round((hi + FINE_MARGIN_MPS) / 1e-3)
+    if n1 - n0 > FINE_POINTS:
+        return {"fine_structure": False, "apart_mps": hi - lo}
+    row = [
+        simulate_landing(boundary.slope_deg, round(n * 1e-3, 3))[0] == "stable"
+        for n in range(n0, n1 + 1)
+    ]
+    flips = sum(a != b for a, b in zip(row, row[1:], strict=False))
+    return {
+        "apart_mps": round(hi - lo, 6),
+        "landed": "".join("S" if x else "o" for x in row),
+        "from_mps": round(n0 * 1e-3, 3),
+        "fine_structure": flips >= 2,
     }
 
 
@@ -240,7 +275,7 @@ def main(argv: list[str] | None = None) -> int:
         "speedup": speedup is None or speedup < TARGET_SPEEDUP,
         "overhead": prof["beside_stepping"] is None or prof["beside_stepping"] > TARGET_OVERHEAD,
         "verdicts": bool(checks["disagreements"]),
-        "search": bool(search["missing"]),
+        "search": any(not m["fine_structure"] for m in search["missing"]),
         "dask": dask.get("bit_identical") is False,
     }
 
@@ -279,8 +314,16 @@ def main(argv: list[str] | None = None) -> int:
         "",
         f"D. the exhaustive search (0.25 m/s scan, each slope on its own): "
         f"{search['exhaustive_landings']} landings, {search['transitions']} transitions; "
-        f"{search['transitions'] - len(search['missing'])} of them found by A: {mark('search')}",
-        *[f"   MISSED: {m}" for m in search["missing"]],
+        f"{search['transitions'] - len(search['missing'])} of them found by A exactly, "
+        f"{sum(m['fine_structure'] for m in search['missing'])} within a fine structure: "
+        f"{mark('search')}",
+        *[
+            f"   {'FINE STRUCTURE' if m['fine_structure'] else 'MISSED'} at "
+            f"{m['slope_deg']:g} deg: {m['transition']['vy_below_mps']:g}/"
+            f"{m['transition']['vy_above_mps']:g} m/s, {m['apart_mps'] * 1e3:.0f} mm/s from A's; "
+            f"landed from {m.get('from_mps', '-')} m/s by 1 mm/s: {m.get('landed', '-')}"
+            for m in search["missing"]
+        ],
         "",
         f"E. Dask LocalCluster against processes on {len(dask_slopes)} slopes: "
         + (

@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     step_args = ["--strict"] if args.strict else []
     dt_args: list[str] = []
-    boundary_args: list[str] = []
+    boundary_args: list[str] = ["--strict"] if args.strict else []
     if args.quick:
         boundary_args.append("--quick")
         step_args += ["--steps", "2000", "--repeats", "2"]
