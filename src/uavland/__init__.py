@@ -31,22 +31,39 @@ from uavland.physics import Physics
 from uavland.scenarios import LandingResult, drop_test, land, landing_case
 from uavland.simulation import ServoCommand, Simulation, State
 from uavland.stability import stability_distance, stability_history
-from uavland.sweep import (
-    BoundaryResult,
-    GridResult,
-    LandingEnvelope,
-    ProbabilityMap,
-    ResultStore,
-    stability_boundary,
-    stability_grid,
-    stability_probability,
-)
 from uavland.terrain import Compound, Flat, Heightfield, Slope, Step, Terrain, parse_terrain
 from uavland.trajectory import Trajectory
 from uavland.vehicle import LegGeometry, Vehicle, VehicleParams, save_urdf, write_urdf
 
 # Before any compiled function runs: drop numba's cached copies if a compiled module changed.
 _jitcache.refresh([_sys.modules[name] for name in _jitcache.COMPILED_MODULES])
+
+#: Names served by uavland.sweep, imported on first use (the sweep machinery: executors,
+#: the SQLite store, Dask glue) so that ``import uavland`` stays light.
+_SWEEP_NAMES = (
+    "BoundaryResult",
+    "GridResult",
+    "LandingEnvelope",
+    "ProbabilityMap",
+    "ResultStore",
+    "stability_boundary",
+    "stability_grid",
+    "stability_probability",
+)
+
+
+def __getattr__(name: str) -> object:
+    if name in _SWEEP_NAMES:
+        from uavland import sweep
+
+        value = getattr(sweep, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'uavland' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_SWEEP_NAMES))
 
 __all__ = [
     "AbsorberParams",

@@ -1,4 +1,4 @@
-"""The command line's exit statuses, and termination signals handled like Ctrl-C.
+"""The command line's contract: exit statuses, ``--json`` output, signals handled like Ctrl-C.
 
 The exit statuses are a contract (docs/cli.rst): :data:`EXIT_OK` success,
 :data:`EXIT_FAILED` failed work, :data:`EXIT_BAD_INPUT` bad input, :data:`EXIT_UNSAFE` an
@@ -14,10 +14,12 @@ status a shell reports for a process that signal ended.
 from __future__ import annotations
 
 import contextlib
+import json
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from types import FrameType
+from typing import Any
 
 #: The work was done.
 EXIT_OK = 0
@@ -41,6 +43,11 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, signum: int) -> None:
         super().__init__(f"interrupted by {signal.Signals(signum).name}")
         self.signum = signum
+
+
+def emit_json(payload: Mapping[str, Any]) -> None:
+    """Print the one JSON object of ``--json`` (the last line on stdout)."""
+    print(json.dumps(payload, sort_keys=False))
 
 
 def exit_status(exc: KeyboardInterrupt) -> int:

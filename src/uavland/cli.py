@@ -8,7 +8,6 @@ allowed range; a failure of the work itself exits with status 1 and says why.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -26,6 +25,7 @@ from uavland._status import (
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_UNSAFE,
+    emit_json,
     exit_status,
     interruptible,
 )
@@ -84,15 +84,11 @@ def _load_vehicle(args: argparse.Namespace) -> Any:
     return Vehicle.paper(gear=args.gear)
 
 
-def _emit_json(payload: dict[str, Any]) -> None:
-    print(json.dumps(payload, sort_keys=False))
-
-
 def _cmd_info(args: argparse.Namespace) -> int:
     vehicle = _load_vehicle(args)
     info = vehicle.summary()
     if args.json:
-        _emit_json(info)
+        emit_json(info)
         return EXIT_OK
     print(f"{vehicle.name}  ({vehicle.gear} gear)   uavland {__version__}")
     print(f"nq = {vehicle.nq}, nv = {vehicle.nv}, total mass = {vehicle.total_mass:.6g} kg")
@@ -141,7 +137,7 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
         "slope_deg": result.slope_deg,
     }
     if args.json:
-        _emit_json(payload)
+        emit_json(payload)
         return EXIT_OK
     print(f"Adaptive gear on {terrain.describe()}, touchdown at {touchdown} m:")
     print(f"  fuselage height {result.base_height:.4f} m, level")
@@ -207,7 +203,7 @@ def _cmd_drop(args: argparse.Namespace) -> int:
     m = result.metrics
     payload = {**result.settings, **m}
     if args.json:
-        _emit_json(payload)
+        emit_json(payload)
         return EXIT_OK
     print(
         f"{args.gear} gear, {terrain.describe()}, descent {args.vz} m/s, horizontal "
@@ -277,7 +273,7 @@ def _cmd_warmup(args: argparse.Namespace) -> int:
     seconds = _jitcache.warmup()
     state = "compiled" if cold else "already compiled; loaded from the cache"
     if args.json:
-        _emit_json({"cold": cold, "wall_time_s": seconds})
+        emit_json({"cold": cold, "wall_time_s": seconds})
     else:
         print(f"engine {state} in {seconds:.1f} s")
     return EXIT_OK
@@ -290,7 +286,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     result = calibrate(rounds=args.rounds, progress=None if quiet else print)
     payload = result.to_dict()
     if args.json:
-        _emit_json(payload)
+        emit_json(payload)
         return EXIT_OK if result.converged else EXIT_FAILED
     print("fitted:")
     for name, value in result.fitted.items():
@@ -319,7 +315,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         args.rst.write_text(format_rst(rows))
     payload = report(rows)
     if args.json:
-        _emit_json(payload)
+        emit_json(payload)
         return EXIT_OK
     print(format_table(rows))
     print(
@@ -365,7 +361,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     )
     # The table first (stdout), the optional file after it.
     if args.json:
-        _emit_json(
+        emit_json(
             {
                 "slope_deg": args.slope,
                 "baseline": baseline,

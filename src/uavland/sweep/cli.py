@@ -10,7 +10,6 @@ query envelope.json --slope DEG --vy MPS``.
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import math
 import re
@@ -19,12 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from uavland._outputs import check_output, plot_formats
-from uavland._status import EXIT_FAILED, EXIT_OK, EXIT_UNSAFE, exit_status
+from uavland._status import EXIT_FAILED, EXIT_OK, EXIT_UNSAFE, emit_json, exit_status
 from uavland.constants import DEFAULT_DT
-
-
-def _emit_json(payload: dict[str, Any]) -> None:
-    print(json.dumps(payload, sort_keys=False))
 
 
 def _logging(quiet: bool) -> None:
@@ -185,7 +180,7 @@ def _boundary(args: argparse.Namespace) -> int:
     # The table goes to stdout (and is in the store) before any optional file is written.
     if args.json:
         print(summary, file=sys.stderr)
-        _emit_json(payload)
+        emit_json(payload)
     elif args.mode == "search":
         print(result.format_table())
     elif args.mode == "grid":
@@ -243,7 +238,7 @@ def cmd_envelope_build(args: argparse.Namespace) -> int:
     env.save(args.out)
     payload = {"envelope": str(args.out), **env.to_dict()}
     if args.json:
-        _emit_json(payload)
+        emit_json(payload)
         return EXIT_OK
     print(
         f"wrote {args.out}: {len(env.slopes_deg)} slopes {env.slopes_deg[0]:g} to "
@@ -260,7 +255,7 @@ def cmd_envelope_query(args: argparse.Namespace) -> int:
     answer = env.query(args.slope, args.vy)
     status = EXIT_OK if answer.safe else EXIT_UNSAFE
     if args.json:
-        _emit_json(answer.to_dict())
+        emit_json(answer.to_dict())
         return status
     margin = "-" if answer.margin_mps is None else f"{answer.margin_mps:+.3f} m/s"
     verdict = "SAFE" if answer.safe else "UNSAFE"
@@ -406,7 +401,7 @@ def cmd_store_check(args: argparse.Namespace) -> int:
 
     report = check_store(args.file)
     if args.json:
-        _emit_json(report.to_dict())
+        emit_json(report.to_dict())
         return EXIT_OK if report.healthy else EXIT_FAILED
     if report.schema is None and report.healthy:
         print(f"{report.path}: empty (no results yet; a sweep makes it a store)")
@@ -449,7 +444,7 @@ def cmd_store_repair(args: argparse.Namespace) -> int:
 
     report = repair_store(args.file)
     if args.json:
-        _emit_json(report.to_dict())
+        emit_json(report.to_dict())
         return EXIT_OK
     if not report.repaired:
         print(f"{report.path} is healthy ({report.kept} rows): nothing to repair")
