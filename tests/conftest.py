@@ -110,6 +110,7 @@ def every_joint_vehicle() -> Vehicle:
     """
     model = pin.Model()
     rng = np.random.default_rng(3)
+    pin.seed(3)  # Pinocchio's own generator (Inertia.Random, SE3.Random): the same model each run
 
     def inertia() -> pin.Inertia:
         return pin.Inertia.Random()

@@ -78,6 +78,7 @@ def test_compiled_aba_equals_pinocchio(
     if name == "paper_servo":
         assert np.max(model.armature) > 0.0  # the implicit servo damping is exercised
     rng = np.random.default_rng(RNG_SEED)
+    pin.seed(RNG_SEED)  # randomConfiguration draws from Pinocchio's own generator
     a = np.zeros(model.nv)
     worst = 0.0
     for _ in range(N_STATES):
