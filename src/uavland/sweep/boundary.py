@@ -265,26 +265,8 @@ def search_indices(
     Returns:
         Every index it knows, with its outcome (:data:`EXCLUDED` for excluded ones).
     """
-    known: dict[int, str] = {}
-    first = math.ceil(lo_index / scan_step) * scan_step
-    scan = set(range(first, hi_index + 1, scan_step)) | {lo_index, hi_index}
-    if lo_index <= 0 <= hi_index:
-        scan.add(0)
-    # The excluded region is an interval from the bottom of the range: find its edge and scan
-    # both sides of it, so that a stable interval reaching it ends exactly there.
-    if excluded(lo_index):
-        a, b = lo_index, hi_index + 1  # excluded(a); b: not excluded (or past the end)
-        while b - a > 1:
-            mid = (a + b) // 2
-            if excluded(mid):
-                a = mid
-            else:
-                b = mid
-        scan |= {a, b} if b <= hi_index else {a}
-    for i in sorted(scan):
-        if excluded(i):
-            known[i] = EXCLUDED
-    ask = sorted(i for i in scan if i not in known)
+    todo, known = scan_points(lo_index, hi_index, scan_step, excluded)
+    ask = sorted(todo)
     while ask:
         got = yield ask
         for i in ask:
@@ -510,6 +492,8 @@ def scan_points(
     scan = set(range(first, hi_index + 1, scan_step)) | {lo_index, hi_index}
     if lo_index <= 0 <= hi_index:
         scan.add(0)
+    # The excluded region is an interval from the bottom of the range: find its edge and scan
+    # both sides of it, so that a stable interval reaching it ends exactly there.
     if excluded(lo_index):
         a, b = lo_index, hi_index + 1  # excluded(a); b: not excluded (or past the end)
         while b - a > 1:
