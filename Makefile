@@ -7,7 +7,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.uavland-installed
 LINTED := $(wildcard src tests benchmarks docs examples)
-EXTRAS ?= dev,docs,viz,video,data,robots,dask
+EXTRAS ?= dev,docs,viz,video,data,robots,dask,rl,geo
 
 .PHONY: install demo test lint format docs bench clean urdf wheel generated convergence
 
