@@ -1,4 +1,8 @@
-"""The twelve motor joints: PD servos with torque limits (default), or locked joints.
+"""Joint servos: PD servos with torque limits (default), or locked joints.
+
+The paper's UAV has twelve (its three motor joints per leg; the ankle is passive); a vehicle
+loaded from a URDF gets one on each actuated joint (:meth:`ServoParams.for_joint` gives the
+default gains, see ``docs/model.rst``).
 
 A servo holds its joint at the adaptive target: tau = clip(Kp (q* - q) - Kd q_dot, -tau_max,
 tau_max). The damping part is integrated implicitly (the simulation adds dt Kd to the joint's
@@ -9,6 +13,7 @@ with the joints fixed at their targets).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -41,6 +46,48 @@ class ServoParams:
         _check("kd", self.kd, positive=True)
         if self.torque_limit is not None:
             _check("torque_limit", self.torque_limit, positive=True, allow_zero=False)
+
+    @classmethod
+    def for_joint(
+        cls,
+        *,
+        load_torque: float,
+        inertia: float,
+        torque_limit: float | None = None,
+        sag: float | None = None,
+        damping_ratio: float | None = None,
+    ) -> ServoParams:
+        """Gains that hold a joint under a load: a stiffness from a sag, a damping ratio.
+
+        ``kp = load_torque / sag`` [N m/rad] (the joint gives ``sag`` under ``load_torque``)
+        and ``kd = 2 zeta sqrt(kp inertia)`` [N m s/rad] (the joint alone on its servo is a
+        mass-spring-damper of damping ratio zeta).
+
+        Args:
+            load_torque: Torque the joint must hold [N m], > 0 (a robot's scale: m g h / n, the
+                weight share of one leg times the leg's height).
+            inertia: The joint's inertia [kg m^2], > 0 (the diagonal of the joint-space mass
+                matrix at the nominal pose).
+            torque_limit: Peak torque [N m] (a URDF's ``<limit effort>``), or None.
+            sag: Deflection under ``load_torque`` [rad]; default :data:`SERVO_SAG_RAD`.
+            damping_ratio: zeta [-]; default :data:`SERVO_DAMPING_RATIO`.
+        """
+        sag = SERVO_SAG_RAD if sag is None else sag
+        zeta = SERVO_DAMPING_RATIO if damping_ratio is None else damping_ratio
+        _check("load_torque", load_torque, positive=True, allow_zero=False)
+        _check("inertia", inertia, positive=True, allow_zero=False)
+        _check("sag", sag, positive=True, allow_zero=False)
+        _check("damping_ratio", zeta, positive=True)
+        kp = load_torque / sag
+        return cls(kp=kp, kd=2.0 * zeta * math.sqrt(kp * inertia), torque_limit=torque_limit)
+
+
+#: Default sag of a URDF robot's servo under its load torque [rad]: 0.01 rad is 1 mm at the
+#: end of a 0.1 m link, stiff enough to stand within millimetres, soft enough to cushion.
+SERVO_SAG_RAD = 0.01
+#: Default damping ratio of a URDF robot's servo on its joint's inertia [-]: critical, no
+#: overshoot of the pose after a disturbance.
+SERVO_DAMPING_RATIO = 1.0
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -156,3 +156,7 @@ class ForeignStoreError(StoreError):
 
 class StableStepWarning(UserWarning):
     """The time step exceeds the estimated stable step of the stiffest element."""
+
+
+class PhysicsMismatchWarning(UserWarning):
+    """Physics fitted to one vehicle (the paper's 32.8 kg UAV) is used on another's mass."""

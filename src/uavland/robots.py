@@ -22,6 +22,11 @@ QUADRUPEDS: dict[str, tuple[str, tuple[str, ...]]] = {
         ("LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"),
     ),
 }
+#: Their SRDFs, which name poses (``group_state``: "standing", ...).
+QUADRUPED_SRDFS: dict[str, str] = {
+    "solo12": "solo_description/srdf/solo.srdf",
+    "anymal": "anymal_b_simple_description/srdf/anymal.srdf",
+}
 
 
 def example_robot_data_dir() -> Path:
@@ -59,3 +64,32 @@ def quadruped_urdf(name: str) -> tuple[Path, tuple[str, ...]]:
     if not path.is_file():
         raise ModelError(f"{path} is missing from example-robot-data")
     return path, feet
+
+
+def quadruped_pose(name: str, pose: str = "standing") -> dict[str, float]:
+    """A named pose of a quadruped's SRDF, joint values by joint name [rad].
+
+    For ``Vehicle.from_urdf(..., pose=quadruped_pose("anymal"))`` (the servos' targets).
+
+    Args:
+        name: One of :data:`QUADRUPEDS`.
+        pose: The SRDF's ``group_state`` name (solo12: "standing", "straight_standing";
+            anymal: "standing").
+
+    Raises:
+        ParameterError: An unknown robot or pose (the message lists the poses).
+        ModelError: example-robot-data is not installed.
+    """
+    import numpy as np
+    import pinocchio as pin
+
+    from uavland.errors import ParameterError
+
+    path, _ = quadruped_urdf(name)
+    model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+    pin.loadReferenceConfigurations(model, str(example_robot_data_dir() / QUADRUPED_SRDFS[name]))
+    poses = {str(entry.key()): np.array(entry.data()) for entry in model.referenceConfigurations}
+    if pose not in poses:
+        raise ParameterError("pose", f"{name} has poses {sorted(poses)}, got {pose!r}")
+    q = poses[pose]
+    return {str(model.names[j]): float(q[model.joints[j].idx_q]) for j in range(2, model.njoints)}

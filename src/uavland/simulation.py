@@ -32,7 +32,7 @@ import numbers
 import os
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -56,7 +56,18 @@ from uavland.errors import (
     StableStepWarning,
 )
 from uavland.physics import Physics
-from uavland.terrain import Compound, Flat, Heightfield, Slope, Step, Terrain
+from uavland.terrain import (
+    Compound,
+    Flat,
+    Heightfield,
+    SamplingReport,
+    Slope,
+    Step,
+    Terrain,
+    TerrainSampling,
+    TerrainSamplingWarning,
+    sample_terrain,
+)
 from uavland.trajectory import Trajectory
 from uavland.vehicle.model import Vehicle
 
@@ -84,15 +95,18 @@ StopCondition = Callable[[float, NDArray[np.float64], NDArray[np.float64]], bool
 class ServoCommand:
     """What a controller returns: new servo targets, feedforward torques, or both.
 
+    Either field is a mapping by joint name (``{"FL_KFE": 0.8}``: the joints named change,
+    the others keep their current values) or an array over all servos in the order of
+    ``Simulation.servo_joint_names``.
+
     Attributes:
-        targets: Joint targets [rad], one per servo (``Simulation.servo_joint_names``), or
-            None to keep the current ones.
+        targets: Joint targets [rad or m], or None to keep the current ones.
         torques: Feedforward torques [N m] added to each servo's PD torque before its torque
             limit, or None to keep the current ones (zero at the start of a run).
     """
 
-    targets: ArrayLike | None = None
-    torques: ArrayLike | None = None
+    targets: Mapping[str, float] | ArrayLike | None = None
+    torques: Mapping[str, float] | ArrayLike | None = None
 
 
 #: A landing controller: ``f(t, q, v)`` at the control rate, returning a :class:`ServoCommand`,
@@ -148,10 +162,22 @@ def _joint_code(joint: pin.JointModel) -> tuple[int, NDArray[np.float64]]:
     )
 
 
-def pack_terrain(terrain: Terrain) -> tuple[NDArray[np.float64], Heightfield | None]:
-    """Primitive rows (n, 8) of a terrain for the kernel, and its heightfield if any."""
+#: Samples a terrain without a compiled form into the kernel's heightfield, with a report.
+TerrainSampler = Callable[[Terrain], tuple[Heightfield, SamplingReport]]
+
+
+def pack_terrain(
+    terrain: Terrain, sample: TerrainSampler | None = None
+) -> tuple[NDArray[np.float64], Heightfield | None, SamplingReport | None]:
+    """Primitive rows (n, 8) of a terrain for the kernel, its heightfield, the sampling report.
+
+    Flat, Step and Slope parts (of a Compound too) become exact primitives. A single
+    Heightfield is the kernel's heightfield as it is. Every other part (a user's Terrain
+    subclass) and a second heightfield have no compiled form: their sum is sampled into one
+    heightfield by ``sample`` (the report says how well), or refused when ``sample`` is None.
+    """
     rows: list[list[float]] = []
-    fields: list[Heightfield] = []
+    rest: list[Terrain] = []
 
     def visit(t: Terrain) -> None:
         if isinstance(t, Flat):
@@ -175,23 +201,29 @@ def pack_terrain(terrain: Terrain) -> tuple[NDArray[np.float64], Heightfield | N
         elif isinstance(t, Compound):
             for part in t.terrains:
                 visit(part)
-        elif isinstance(t, Heightfield):
-            rows.append([K.T_HEIGHTFIELD])
-            fields.append(t)
         else:
-            raise ParameterError(
-                "terrain",
-                f"{type(t).__name__} has no compiled form (supported: Flat, Step, "
-                "Slope, Compound, Heightfield)",
-            )
+            rest.append(t)
 
     visit(terrain)
-    if len(fields) > 1:
-        raise ParameterError("terrain", "at most one Heightfield per terrain is supported")
+    field: Heightfield | None = None
+    report: SamplingReport | None = None
+    if len(rest) == 1 and isinstance(rest[0], Heightfield):
+        field = rest[0]
+    elif rest:
+        if sample is None:
+            names = ", ".join(sorted({type(t).__name__ for t in rest}))
+            raise ParameterError(
+                "terrain",
+                f"{names} has no compiled form (supported: Flat, Step, Slope, Compound, one "
+                "Heightfield) and no sampler was given",
+            )
+        field, report = sample(rest[0] if len(rest) == 1 else Compound(*rest))
+    if field is not None:
+        rows.append([K.T_HEIGHTFIELD])
     out = np.zeros((len(rows), K.PRIM_WIDTH))
     for i, row in enumerate(rows):
         out[i, : len(row)] = row
-    return out, (fields[0] if fields else None)
+    return out, field, report
 
 
 #: The effective masses depend on the joint angles and the base's orientation only (not on
@@ -354,12 +386,18 @@ class Simulation:
         terrain: The terrain.
         physics: Physical parameters; default :meth:`Physics.paper`.
         dt: Time step [s].
-        targets: Motor joint targets: a vector over the vehicle's joints (``nq - 7`` values,
-            e.g. ``Adaptation.motor_targets(vehicle)``); default the nominal pose.
+        targets: Servo targets: a vector over the vehicle's joints (``nq - 7`` values,
+            e.g. ``Adaptation.motor_targets(vehicle)``) or a mapping of some joints' values by
+            name [rad or m] (the others at the nominal pose); default the nominal pose.
         warn_stable_step: Warn when dt exceeds the estimated stable step.
         dynamics: ``"compiled"`` (default): the forward dynamics by uavland's compiled ABA
             (:mod:`uavland.aba`, tested against Pinocchio's), whole blocks of steps per call;
             ``"pinocchio"``: ``pin.aba`` from Python at every step, the reference path.
+        terrain_sampling: How the parts of the terrain without a compiled form (a user's
+            :class:`~uavland.terrain.Terrain` subclass) are sampled into the kernel's
+            heightfield; default :class:`~uavland.terrain.TerrainSampling` () (1 cm over the
+            footprint plus 1 m). The report is :attr:`terrain_sampling_report` and the
+            trajectories' ``meta["terrain_sampling"]``.
     """
 
     def __init__(
@@ -368,9 +406,10 @@ class Simulation:
         terrain: Terrain,
         physics: Physics | None = None,
         dt: float = DEFAULT_DT,
-        targets: ArrayLike | None = None,
+        targets: ArrayLike | Mapping[str, float] | None = None,
         warn_stable_step: bool = True,
         dynamics: str = "compiled",
+        terrain_sampling: TerrainSampling | None = None,
     ) -> None:
         """Set up the compiled model (see the class docstring for the arguments)."""
         if dynamics not in DYNAMICS:
@@ -380,9 +419,22 @@ class Simulation:
             raise ParameterError("dt", f"must be in (0, 0.01] [s], got {dt!r}")
         self.vehicle = vehicle
         self.terrain = terrain
+        self.terrain_sampling = terrain_sampling or TerrainSampling()
         self.physics = physics or Physics.paper()
+        self.physics.check_fits(vehicle)
         self.dt = float(dt)
         full_targets = vehicle.nominal_configuration()
+        if isinstance(targets, Mapping):
+            named = vehicle.joint_positions(full_targets)
+            unknown = [joint for joint in targets if joint not in named]
+            if unknown:
+                raise ParameterError(
+                    "targets", f"unknown joint(s) {unknown} (joints: {list(named)})"
+                )
+            vector = full_targets[7:].copy()
+            for joint, value in targets.items():
+                vector[vehicle.model.joints[vehicle.model.getJointId(joint)].idx_q - 7] = value
+            targets = vector
         if targets is not None:
             t = np.asarray(targets, dtype=float).ravel()
             if t.shape != (vehicle.nq - 7,):
@@ -424,12 +476,18 @@ class Simulation:
         vehicle = self.vehicle
         servo = self.physics.servo
         base = vehicle.model
-        motor_joint_ids: list[int] = []
-        for leg in vehicle.legs:
-            motor_joint_ids += [base.getJointId(n) for n in leg.joint_names[:3]]
-        self.locked = servo.mode == "locked" and bool(motor_joint_ids)
+        # Each servo's parameters: the vehicle's own (a URDF robot's), else Physics.servo (the
+        # paper's UAV); Physics.servo.mode="locked" locks them all.
+        own = {name: p or servo for name, p in vehicle.servos.items()}
+        if servo.mode == "locked":
+            own = {name: servo for name in own}
+        locked_names = [name for name, p in own.items() if p.mode == "locked"]
+        motor_names = [name for name, p in own.items() if p.mode == "servo"]
+        locked_ids = [base.getJointId(n) for n in locked_names]
+        motor_joint_ids = [base.getJointId(n) for n in motor_names]
+        self.locked = bool(locked_ids)
         if self.locked:
-            model = pin.buildReducedModel(base, motor_joint_ids, self.targets)
+            model = pin.buildReducedModel(base, locked_ids, self.targets)
         else:
             model = base.copy()
         model.gravity.linear = np.array([0.0, 0.0, -self.physics.gravity])
@@ -442,24 +500,36 @@ class Simulation:
             self._q_map.append((base.joints[fj].idx_q, model.joints[j].idx_q, model.joints[j].nq))
             self._v_map.append((base.joints[fj].idx_v, model.joints[j].idx_v, model.joints[j].nv))
         self.servo_idx: list[tuple[int, int, float]] = []  # (model idx_q, model idx_v, target)
-        self.servo_joint_names: tuple[str, ...] = ()
         tmax = servo.torque_limit
         if tmax is None:
             tmax = vehicle.params.motor_torque_limit if vehicle.params else 1e9
+        #: Torque limit of the servos without their own [N m] (the paper's motors: 60).
         self.torque_limit = float(tmax)
-        if not self.locked and servo.mode == "servo":
-            for jid in motor_joint_ids:
-                mj = model.getJointId(base.names[jid])
-                self.servo_idx.append(
-                    (
-                        model.joints[mj].idx_q,
-                        model.joints[mj].idx_v,
-                        float(self.targets[base.joints[jid].idx_q]),
-                    )
+        kp, kd, limits = [], [], []
+        for jid, name in zip(motor_joint_ids, motor_names, strict=True):
+            params = own[name]
+            mj = model.getJointId(name)
+            self.servo_idx.append(
+                (
+                    model.joints[mj].idx_q,
+                    model.joints[mj].idx_v,
+                    float(self.targets[base.joints[jid].idx_q]),
                 )
-                # Implicit servo damping: backward Euler of -Kd v through the armature.
-                model.armature[model.joints[mj].idx_v] += SERVO_IMPLICIT * self.dt * servo.kd
-            self.servo_joint_names = tuple(str(base.names[j]) for j in motor_joint_ids)
+            )
+            kp.append(params.kp)
+            kd.append(params.kd)
+            limits.append(self.torque_limit if params.torque_limit is None else params.torque_limit)
+            # Implicit servo damping: backward Euler of -Kd v through the armature.
+            model.armature[model.joints[mj].idx_v] += SERVO_IMPLICIT * self.dt * params.kd
+        #: Joints driven by a servo, in the order of every servo array (commands, logs).
+        self.servo_joint_names: tuple[str, ...] = tuple(motor_names)
+        self._servo_index = {name: i for i, name in enumerate(motor_names)}
+        #: Each servo's gains [N m/rad], [N m s/rad] and torque limit [N m], read-only.
+        self.servo_kp = np.array(kp, dtype=float)
+        self.servo_kd = np.array(kd, dtype=float)
+        self.servo_torque_limit = np.array(limits, dtype=float)
+        for array in (self.servo_kp, self.servo_kd, self.servo_torque_limit):
+            array.setflags(write=False)
         self.model = model
         self.data = model.createData()
 
@@ -470,6 +540,54 @@ class Simulation:
             raise ModelError(f"frame {name!r} lost in the reduced model")
         f = self.model.frames[self.model.getFrameId(name)]
         return int(f.parentJoint), np.array(f.placement.translation)
+
+    def _sample_terrain(self, terrain: Terrain) -> tuple[Heightfield, SamplingReport]:
+        """Sample a terrain without compiled form as :attr:`terrain_sampling` says."""
+        sampling = self.terrain_sampling
+        base = self.targets[:2]
+        center = (
+            (float(base[0]), float(base[1])) if sampling.center_xy is None else sampling.center_xy
+        )
+        half = sampling.half_extent_m
+        if half is None:
+            data = self.vehicle.model.createData()
+            pin.framesForwardKinematics(self.vehicle.model, data, self.targets)
+            reach = max(
+                (
+                    float(np.hypot(*(data.oMf[fp.frame_id].translation[:2] - base))) + fp.radius
+                    for fp in self.vehicle.footpads
+                ),
+                default=0.0,
+            )
+            half = reach + sampling.travel_margin_m
+        return sample_terrain(
+            terrain,
+            half_extent_m=half,
+            center_xy=center,
+            resolution_m=sampling.resolution_m,
+            tolerance_m=sampling.tolerance_m,
+        )
+
+    def _note_terrain_sampling(self, trajectory: Trajectory) -> Trajectory:
+        """Record the sampling report in the trajectory; warn if a footpad left the square."""
+        report = self.terrain_sampling_report
+        if report is None:
+            return trajectory
+        trajectory.meta["terrain_sampling"] = report.to_dict()
+        xy = trajectory.footpad_positions[..., :2]
+        (x0, x1), (y0, y1) = report.bounds
+        outside = (xy[..., 0] < x0) | (xy[..., 0] > x1) | (xy[..., 1] < y0) | (xy[..., 1] > y1)
+        if np.any(outside):
+            sample, pad = (int(k) for k in np.argwhere(outside)[0])
+            warnings.warn(
+                f"footpad {self.vehicle.footpads[pad].name} left the sampled square x [{x0:g}, "
+                f"{x1:g}] m, y [{y0:g}, {y1:g}] m of {report.terrain} at t = "
+                f"{float(trajectory.time[sample]):.4g} s: beyond it the ground continues at the "
+                "border's heights; widen TerrainSampling(half_extent_m=...)",
+                TerrainSamplingWarning,
+                stacklevel=3,
+            )
+        return trajectory
 
     def _pack(self) -> None:
         model = self.model
@@ -508,7 +626,7 @@ class Simulation:
             points.append(self._frame(ab.lower_frame_id))
             rest.append(ab.rest_length)
             smax.append(ab.max_stroke)
-        prims, hf = pack_terrain(self.terrain)
+        prims, hf, self.terrain_sampling_report = pack_terrain(self.terrain, self._sample_terrain)
         ph = self.physics
         c, f, a = ph.contact, ph.friction, ph.absorber
         cparams = np.zeros(CS.N_CONTACT_PARAMS)
@@ -578,9 +696,9 @@ class Simulation:
         pk.reals(K.R_AREST, rest)
         pk.reals(K.R_AMAX, smax)
         pk.reals(K.R_STARGET, [s[2] for s in self.servo_idx])
-        pk.reals(K.R_SKP, [ph.servo.kp] * ns)
-        pk.reals(K.R_SKD, [ph.servo.kd] * ns)
-        pk.reals(K.R_STMAX, [self.torque_limit] * ns)
+        pk.reals(K.R_SKP, self.servo_kp)
+        pk.reals(K.R_SKD, self.servo_kd)
+        pk.reals(K.R_STMAX, self.servo_torque_limit)
         pk.reals(K.R_SFF, np.zeros(ns))
         pk.reals(K.R_PRIM, prims)
         if hf is not None:
@@ -806,8 +924,8 @@ class Simulation:
         elastic = float(self._energy[K.E_CONTACT] + self._energy[K.E_ABSORBER])
         if not self.servo_idx:
             return elastic
-        kp = float(self.physics.servo.kp)
-        tau = self.torque_limit
+        kp = self.servo_kp
+        tau = self.servo_torque_limit
         e_sat = tau / kp
         idx = [s[0] for s in self.servo_idx]
         e = np.abs(np.asarray(q)[idx] - self._starget)
@@ -1065,7 +1183,7 @@ class Simulation:
         peaks = self._peak.copy()
         peaks[:, [1, 3, 5]] += t0
         touch = np.where(self._touch >= 0.0, self._touch + t0, np.nan)
-        return Trajectory.from_simulation(
+        trajectory = Trajectory.from_simulation(
             self,
             time=log_t[s].copy(),
             q=log_q[s].copy(),
@@ -1085,6 +1203,7 @@ class Simulation:
             stop_reason=reason,
             log_rate=1.0 / (log_every * dt),
         )
+        return self._note_terrain_sampling(trajectory)
 
     def _check_initial_state(
         self,
@@ -1228,7 +1347,10 @@ class Simulation:
         ):
             if values is None:
                 continue
-            array = np.asarray(values, dtype=float)
+            if isinstance(values, Mapping):
+                array = self._by_servo_name(name, values, table, t)
+            else:
+                array = np.asarray(values, dtype=float)
             if array.shape != (ns,):
                 raise ParameterError(
                     "controller",
@@ -1240,6 +1362,22 @@ class Simulation:
                     "controller", f"returned non-finite {name} at t = {t:.6g} s: {array}"
                 )
             table[:] = array
+
+    def _by_servo_name(
+        self, name: str, values: Mapping[str, float], table: NDArray[np.float64], t: float
+    ) -> NDArray[np.float64]:
+        """The servo table with the named entries replaced (the others kept)."""
+        unknown = [joint for joint in values if joint not in self._servo_index]
+        if unknown:
+            raise ParameterError(
+                "controller",
+                f"returned {name} for unknown servo joint(s) {unknown} at t = {t:.6g} s; the "
+                f"servos are {list(self.servo_joint_names)}",
+            )
+        array = np.array(table)
+        for joint, value in values.items():
+            array[self._servo_index[joint]] = value
+        return array
 
     def info(self) -> dict[str, Any]:
         """Setup summary (model size, dt, stable step and its cause)."""

@@ -12,8 +12,16 @@ The terrains:
 * :class:`Step`: two horizontal treads separated by a straight edge (a step up or a drop).
 * :class:`Slope`: an inclined plane.
 * :class:`Compound`: the sum of other terrains, e.g. a step on a slope.
-* :class:`Heightfield`: a bilinearly interpolated grid, read from a file, sampled from a
-  function or generated at random.
+* :class:`Heightfield`: a bilinearly interpolated grid, read from a file (``.npz``, ``.csv``,
+  a grey image, a GeoTIFF elevation model), built from an array, sampled from a function or
+  any terrain, or generated (:meth:`~Heightfield.random`, :meth:`~Heightfield.stairs`,
+  :meth:`~Heightfield.boulders`, each seeded or deterministic).
+
+A terrain of the user's own is any :class:`Terrain` subclass. The compiled engine has exact
+forms for the flat ground, the step, the slope, their sums and one heightfield; any other
+terrain is sampled into a heightfield as :class:`TerrainSampling` says (1 cm over the
+vehicle's footprint plus 1 m by default), and :func:`sample_terrain` reports the error of that
+sampling (:class:`SamplingReport`, a :class:`TerrainSamplingWarning` above the tolerance).
 
 :func:`parse_terrain` turns the command line's short strings (``"step:0.05"``) into terrains,
 and each terrain's :attr:`Terrain.spec` gives the string back where one exists.
@@ -28,6 +36,7 @@ from __future__ import annotations
 import math
 import numbers
 import os
+import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -37,16 +46,21 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uavland.errors import TerrainError
+from uavland.errors import ParameterError, TerrainError
 
 __all__ = [
     "Compound",
     "Flat",
     "Heightfield",
+    "SamplingReport",
     "Slope",
     "Step",
     "Terrain",
+    "TerrainSampling",
+    "TerrainSamplingWarning",
+    "boulder_layout",
     "parse_terrain",
+    "sample_terrain",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -122,6 +136,112 @@ def _normal_from_gradient(gradient: FloatArray) -> FloatArray:
     return normals
 
 
+def _pair(name: str, value: object, *, positive: bool) -> tuple[float, float]:
+    """A pair of finite numbers (one number for both when ``positive``), each > 0 if asked."""
+    allowed = "a number > 0 or a pair of them [m]" if positive else "a pair of finite numbers"
+    if positive and isinstance(value, numbers.Real) and not isinstance(value, bool):
+        items: tuple[Any, ...] = (value, value)
+    else:
+        items = tuple(value) if isinstance(value, Iterable) else ()
+        if len(items) != 2:
+            raise TerrainError(name, f"must be {allowed}, got {value!r}")
+    pair = (_real(name, items[0], allowed), _real(name, items[1], allowed))
+    if positive and min(pair) <= 0.0:
+        raise TerrainError(name, f"must be > 0 [m], got {value!r}")
+    return pair
+
+
+def _square_axis(extent_m: float, resolution_m: float) -> FloatArray:
+    """The axis of a square grid [-extent_m / 2, extent_m / 2] of spacing near resolution_m.
+
+    round(extent_m / resolution_m) + 1 nodes (the spacing is the nearest to ``resolution_m``
+    that divides ``extent_m``), at most :data:`MAX_RANDOM_NODES_PER_AXIS`.
+    """
+    extent = _real("extent_m", extent_m, "> 0 [m]")
+    if extent <= 0.0:
+        raise TerrainError("extent_m", f"must be > 0 [m], got {_show(extent_m)}")
+    resolution = _real("resolution_m", resolution_m, "0 < resolution_m <= extent_m [m]")
+    if not 0.0 < resolution <= extent:
+        raise TerrainError(
+            "resolution_m",
+            f"must satisfy 0 < resolution_m <= extent_m = {extent!r} [m], got {resolution_m!r}",
+        )
+    nodes = round(extent / resolution) + 1
+    if nodes > MAX_RANDOM_NODES_PER_AXIS:
+        raise TerrainError(
+            "resolution_m",
+            f"{resolution_m!r} m over {extent_m!r} m gives {nodes} nodes per axis; allowed: "
+            f"at most {MAX_RANDOM_NODES_PER_AXIS} (resolution_m >= "
+            f"{extent / (MAX_RANDOM_NODES_PER_AXIS - 1)!r} m)",
+        )
+    return np.linspace(-extent / 2.0, extent / 2.0, nodes)
+
+
+#: Weights of R, G and B in a colour image's grey value (ITU-R 601-2 luma, as Pillow's "L").
+LUMA_WEIGHTS = (0.299, 0.587, 0.114)
+
+
+def _read_grey_image(p: Path) -> tuple[FloatArray, float]:
+    """The grey values (rows, columns) of an image and the full scale of its format."""
+    if not p.is_file():
+        raise TerrainError("path", f"no such file: {str(p)!r}")
+    try:
+        from PIL import Image
+    except ImportError:
+        return _read_grey_imageio(p)
+    try:
+        with Image.open(p) as image:
+            mode = image.mode
+            if mode.startswith("I;16") or mode == "I":
+                data = np.asarray(image, dtype=np.float64)
+                full_scale = 65535.0
+            elif mode == "F":
+                data = np.asarray(image, dtype=np.float64)
+                full_scale = 1.0
+            else:
+                data = np.asarray(image.convert("L"), dtype=np.float64)
+                full_scale = 255.0
+    except OSError as exc:  # Pillow's UnidentifiedImageError is an OSError
+        raise TerrainError("path", f"cannot read {str(p)!r} as an image: {exc}") from exc
+    return _check_grey(p, data, full_scale)
+
+
+def _read_grey_imageio(p: Path) -> tuple[FloatArray, float]:
+    try:
+        import imageio.v3 as iio
+    except ImportError as exc:
+        raise ParameterError(
+            "pillow",
+            "is not installed (nor imageio); Heightfield.from_image needs one of them: pip "
+            "install pillow",
+        ) from exc
+    try:
+        raw = np.asarray(iio.imread(p))
+    except Exception as exc:  # imageio raises plugin-specific errors for unreadable files
+        raise TerrainError("path", f"cannot read {str(p)!r} as an image: {exc}") from exc
+    if raw.dtype == np.uint16:
+        full_scale = 65535.0
+    elif np.issubdtype(raw.dtype, np.floating):
+        full_scale = 1.0
+    else:
+        full_scale = 255.0
+    data = raw.astype(np.float64)
+    if data.ndim == 3:  # colour (and alpha, ignored): to grey
+        data = data[..., :3] @ np.asarray(LUMA_WEIGHTS)
+    return _check_grey(p, data, full_scale)
+
+
+def _check_grey(p: Path, data: FloatArray, full_scale: float) -> tuple[FloatArray, float]:
+    if data.ndim != 2:
+        raise TerrainError("path", f"{str(p)!r} is not a 2-D image (shape {data.shape})")
+    if not np.all(np.isfinite(data)) or data.min() < 0.0 or data.max() > full_scale:
+        raise TerrainError(
+            "path",
+            f"{str(p)!r} holds values outside [0, {full_scale:g}], the full scale of its format",
+        )
+    return data, full_scale
+
+
 def _strip_field(error: TerrainError) -> str:
     """The message of a TerrainError without its leading ``"field: "``."""
     text = str(error)
@@ -138,7 +258,9 @@ class Terrain(ABC):
     """Abstract height map z = h(x, y) of the ground, in the world frame (z up) [m].
 
     Subclasses implement :meth:`height`, :meth:`gradient` and :meth:`describe`; the base class
-    derives :meth:`normal` and :meth:`height_and_normal` from them. All methods accept scalars
+    derives :meth:`normal` and :meth:`height_and_normal` from them. A subclass of the user's
+    runs in every simulation: the compiled kernel samples it into a :class:`Heightfield`
+    (see :class:`TerrainSampling`). All methods accept scalars
     or arrays of any two broadcastable shapes and always return numpy arrays (0-d for scalar
     input), newly allocated, that the caller may modify.
     """
@@ -953,27 +1075,12 @@ class Heightfield(Terrain):
             raise TerrainError("seed", f"must be an int >= 0, got {seed!r}")
         if isinstance(n_modes, bool) or not isinstance(n_modes, numbers.Integral) or n_modes < 1:
             raise TerrainError("n_modes", f"must be an int >= 1, got {n_modes!r}")
-        extent = _real("extent_m", extent_m, "> 0 [m]")
-        if extent <= 0.0:
-            raise TerrainError("extent_m", f"must be > 0 [m], got {_show(extent_m)}")
-        resolution = _real("resolution_m", resolution_m, "0 < resolution_m <= extent_m [m]")
-        if not 0.0 < resolution <= extent:
-            raise TerrainError(
-                "resolution_m",
-                f"must satisfy 0 < resolution_m <= extent_m = {extent!r} [m], got {resolution_m!r}",
-            )
+        axis = _square_axis(extent_m, resolution_m)
+        extent = float(axis[-1] - axis[0])
         amplitude = _real("amplitude_m", amplitude_m, ">= 0 [m]")
         if amplitude < 0.0:
             raise TerrainError("amplitude_m", f"must be >= 0 [m], got {_show(amplitude_m)}")
-        nodes = round(extent / resolution) + 1
-        if nodes > MAX_RANDOM_NODES_PER_AXIS:
-            raise TerrainError(
-                "resolution_m",
-                f"{resolution_m!r} m over {extent_m!r} m gives {nodes} nodes per axis; allowed: "
-                f"at most {MAX_RANDOM_NODES_PER_AXIS} (resolution_m >= "
-                f"{extent / (MAX_RANDOM_NODES_PER_AXIS - 1)!r} m)",
-            )
-        axis = np.linspace(-extent / 2.0, extent / 2.0, nodes)
+        nodes = axis.size
         spacing = extent / (nodes - 1)
         rng = np.random.default_rng(int(seed))
         longest = extent
@@ -989,6 +1096,405 @@ class Heightfield(Terrain):
             z += weight * np.sin(k * (math.cos(theta) * gx + math.sin(theta) * gy) + phase)
         peak = float(np.max(np.abs(z)))
         z = z * (amplitude / peak) if peak > 0.0 else np.zeros_like(z)
+        return cls(axis, axis, z)
+
+    @classmethod
+    def from_array(
+        cls,
+        heights: ArrayLike,
+        cell_size: float | tuple[float, float],
+        origin: tuple[float, float] | None = None,
+        *,
+        source: str | None = None,
+    ) -> Heightfield:
+        """A heightfield from a 2-D array of heights on a regular grid.
+
+        ``heights[i, j]`` is the height at ``(x0 + i dx, y0 + j dy)``: the first index runs
+        along x, as in :attr:`z` (an image's rows run along -y, see :meth:`from_image`).
+
+        Args:
+            heights: Heights (nx, ny) [m], finite, nx >= 2 and ny >= 2.
+            cell_size: Node spacing [m], > 0: one number for both axes, or a pair (dx, dy).
+            origin: World (x0, y0) of the node ``heights[0, 0]`` [m]; default None centres the
+                grid on the world origin (where the landing functions touch down).
+            source: The file the heights came from, for :meth:`describe` (and :attr:`spec`
+                for a ``.npz`` or ``.csv`` file).
+
+        Returns:
+            The heightfield; ``from_array(hf.z, ...)`` of a regular grid gives ``hf`` back.
+
+        Raises:
+            TerrainError: ``heights`` not a finite 2-D array of at least 2 x 2 numbers,
+                ``cell_size`` not positive and finite, ``origin`` not a pair of finite numbers.
+        """
+        try:
+            z = np.array(heights, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise TerrainError(
+                "heights", f"must be a 2-D array of numbers [m], got {type(heights).__name__}"
+            ) from exc
+        if z.ndim != 2 or min(z.shape) < 2:
+            raise TerrainError(
+                "heights",
+                f"must be a 2-D array (nx, ny) of at least 2 x 2 heights [m], heights[i, j] at "
+                f"(x0 + i dx, y0 + j dy), got shape {z.shape}",
+            )
+        bad = np.argwhere(~np.isfinite(z))
+        if bad.size:
+            i, j = (int(k) for k in bad[0])
+            raise TerrainError(
+                "heights",
+                f"must be finite, got {_show(z[i, j])} at index ({i}, {j}) "
+                f"({bad.shape[0]} non-finite value(s) in all)",
+            )
+        dx, dy = _pair("cell_size", cell_size, positive=True)
+        nx, ny = z.shape
+        if origin is None:
+            x0, y0 = -0.5 * (nx - 1) * dx, -0.5 * (ny - 1) * dy
+        else:
+            x0, y0 = _pair("origin", origin, positive=False)
+        x = x0 + dx * np.arange(nx)
+        y = y0 + dy * np.arange(ny)
+        return cls(x, y, z, source=source)
+
+    @classmethod
+    def from_image(
+        cls,
+        path: str | os.PathLike[str],
+        cell_size: float | tuple[float, float],
+        height_range: tuple[float, float],
+        origin: tuple[float, float] | None = None,
+    ) -> Heightfield:
+        """A heightfield from a grey-scale image (PNG, TIFF, ...): one pixel a node.
+
+        The image is read by Pillow (or imageio when Pillow is missing); colour images are
+        converted to grey (ITU-R 601-2 luma). A pixel's value, as a fraction of the format's
+        full scale (255 for 8-bit, 65535 for 16-bit images, 1 for floating-point ones), maps
+        linearly onto ``height_range``: black is ``height_range[0]``, white
+        ``height_range[1]``. The image is north-up: its columns run along +x and its rows,
+        top to bottom, along -y, so the top-left pixel is the node of largest y, smallest x.
+
+        Args:
+            path: The image file.
+            cell_size: Ground size of a pixel [m], > 0: one number, or a pair (dx, dy).
+            height_range: Heights (black, white) [m], finite.
+            origin: World (x, y) of the bottom-left pixel's node [m]; default None centres
+                the grid on the world origin.
+
+        Returns:
+            The heightfield, nx = the image's width, ny = its height.
+
+        Raises:
+            ParameterError: Neither Pillow nor imageio is installed.
+            TerrainError: A missing or unreadable file, a floating-point image outside
+                [0, 1], or bad ``cell_size``, ``height_range`` or ``origin``.
+        """
+        p = Path(path)
+        low, high = _pair("height_range", height_range, positive=False)
+        grey, full_scale = _read_grey_image(p)
+        fraction = grey[::-1, :].T / full_scale
+        heights = low + fraction * (high - low)
+        return cls.from_array(heights, cell_size, origin, source=str(path))
+
+    @classmethod
+    def from_geotiff(
+        cls, path: str | os.PathLike[str], *, band: int = 1, centred: bool = False
+    ) -> Heightfield:
+        """A heightfield from a GeoTIFF digital elevation model (needs rasterio, ``[geo]``).
+
+        The cell size and origin come from the file's affine transform, in the file's
+        projected coordinates [m]: the node of pixel (row r, column c) is at its centre,
+        ``x = c0 + a (c + 1/2)``, ``y = f0 + e (r + 1/2)`` (transform (a, 0, c0, 0, e, f0);
+        at the pixel's corner, without the 1/2, when the file says ``AREA_OR_POINT=Point``).
+        North-up (e < 0) and south-up grids are both read with y increasing.
+
+        Args:
+            path: The GeoTIFF file.
+            band: The band holding the elevations [m], 1-based.
+            centred: Shift the grid so that its centre is the world origin (the landing
+                functions touch down at (0, 0)); default False keeps the file's coordinates.
+
+        Returns:
+            The heightfield, with ``source`` the path.
+
+        Raises:
+            ParameterError: rasterio is not installed (``pip install 'uavland[geo]'``).
+            TerrainError: An unreadable file or missing band; a rotated or sheared transform
+                (warp it north-up first, e.g. ``gdalwarp``); a geographic CRS (degrees) or
+                a projected one whose unit is not the metre (reproject first, e.g. to UTM);
+                cells holding the no-data value or NaN.
+        """
+        try:
+            import rasterio
+            import rasterio.errors
+        except ImportError as exc:
+            raise ParameterError(
+                "rasterio",
+                "is not installed; Heightfield.from_geotiff needs it: pip install 'uavland[geo]'",
+            ) from exc
+        p = Path(path)
+        if not p.is_file():
+            raise TerrainError("path", f"no such file: {str(p)!r}")
+        try:
+            with rasterio.open(p) as dataset:
+                if isinstance(band, bool) or not isinstance(band, numbers.Integral):
+                    raise TerrainError("band", f"must be an int, got {band!r}")
+                if not 1 <= band <= dataset.count:
+                    raise TerrainError(
+                        "band", f"must be in 1..{dataset.count} for {str(p)!r}, got {band!r}"
+                    )
+                transform = dataset.transform
+                crs = dataset.crs
+                nodata = dataset.nodata
+                area_or_point = str(dataset.tags().get("AREA_OR_POINT", "Area"))
+                data = np.asarray(dataset.read(int(band)), dtype=np.float64)
+        except rasterio.errors.RasterioError as exc:
+            raise TerrainError("path", f"cannot read {str(p)!r} as a GeoTIFF: {exc}") from exc
+        a, b, c0, d, e, f0 = (float(transform[k]) for k in range(6))
+        if b != 0.0 or d != 0.0:
+            raise TerrainError(
+                "transform",
+                f"{str(p)!r} has a rotated or sheared transform (b = {b!r}, d = {d!r}); allowed: "
+                "north-up grids (b = d = 0); warp it first, e.g. gdalwarp",
+            )
+        if crs is not None:
+            if crs.is_geographic:
+                raise TerrainError(
+                    "crs",
+                    f"{str(p)!r} is in the geographic CRS {crs} (degrees); allowed: a projected "
+                    "CRS in metres (e.g. UTM); reproject it first, e.g. gdalwarp -t_srs",
+                )
+            try:
+                unit, factor = crs.linear_units_factor
+            except rasterio.errors.CRSError as exc:
+                raise TerrainError(
+                    "crs", f"{str(p)!r} has a CRS {crs} without linear units; allowed: metres"
+                ) from exc
+            if factor != 1.0:
+                raise TerrainError(
+                    "crs",
+                    f"{str(p)!r} is in {crs}, whose unit is {unit!r} ({factor!r} m); allowed: "
+                    "metres; reproject it first, e.g. gdalwarp -t_srs",
+                )
+        invalid = ~np.isfinite(data)
+        if nodata is not None and math.isfinite(nodata):
+            invalid |= data == nodata
+        if invalid.any():
+            row, col = (int(k) for k in np.argwhere(invalid)[0])
+            raise TerrainError(
+                "heights",
+                f"{int(invalid.sum())} cell(s) of band {band} of {str(p)!r} hold no elevation "
+                f"(no-data value {nodata!r} or NaN), the first at row {row}, column {col}; "
+                "fill them first (e.g. gdal_fillnodata)",
+            )
+        offset = 0.0 if area_or_point.lower() == "point" else 0.5
+        rows, cols = data.shape
+        heights = data.T  # heights[i, j]: column i (along x), row j
+        x0 = c0 + a * offset
+        y0 = f0 + e * offset
+        if a < 0.0:
+            heights = heights[::-1, :]
+            x0 = c0 + a * (cols - 1 + offset)
+        if e < 0.0:  # north-up: the rows run along -y
+            heights = heights[:, ::-1]
+            y0 = f0 + e * (rows - 1 + offset)
+        origin = None if centred else (x0, y0)
+        return cls.from_array(heights, (abs(a), abs(e)), origin, source=str(path))
+
+    @classmethod
+    def sample(
+        cls,
+        terrain: Terrain,
+        *,
+        half_extent_m: float,
+        center_xy: tuple[float, float] = (0.0, 0.0),
+        resolution_m: float = 0.01,
+    ) -> Heightfield:
+        """Sample any terrain's heights on a square grid (the kernel's form of a terrain).
+
+        The nodes are the points of the lattice ``resolution_m * (k, l)`` (k, l integers) in
+        the square of half-side ``half_extent_m`` around ``center_xy``, widened to whole
+        cells; aligning the grid with the lattice makes the sample independent of where the
+        square falls. :meth:`sampling_error` measures how far the result is from the terrain.
+
+        Args:
+            terrain: Any terrain; only its :meth:`Terrain.height` is called, once, with the
+                (nx, ny) arrays of the grid.
+            half_extent_m: Half the side of the square [m], > 0.
+            center_xy: World (x, y) of the square's centre [m].
+            resolution_m: Node spacing [m], > 0.
+
+        Returns:
+            The heightfield (no ``source``).
+
+        Raises:
+            TerrainError: Bad arguments, more than :data:`MAX_RANDOM_NODES_PER_AXIS` nodes
+                per axis, or non-finite heights from the terrain (the message names a node).
+        """
+        if not isinstance(terrain, Terrain):
+            raise TerrainError("terrain", f"must be a Terrain, got {type(terrain).__name__}")
+        half = _real("half_extent_m", half_extent_m, "> 0 [m]")
+        if half <= 0.0:
+            raise TerrainError("half_extent_m", f"must be > 0 [m], got {_show(half_extent_m)}")
+        resolution = _real("resolution_m", resolution_m, "> 0 [m]")
+        if resolution <= 0.0:
+            raise TerrainError("resolution_m", f"must be > 0 [m], got {_show(resolution_m)}")
+        cx, cy = _pair("center_xy", center_xy, positive=False)
+        axes = []
+        for centre in (cx, cy):
+            first = math.floor((centre - half) / resolution)
+            last = math.ceil((centre + half) / resolution)
+            nodes = last - first + 1
+            if nodes > MAX_RANDOM_NODES_PER_AXIS:
+                raise TerrainError(
+                    "resolution_m",
+                    f"{resolution!r} m over {2.0 * half!r} m gives {nodes} nodes per axis; "
+                    f"allowed: at most {MAX_RANDOM_NODES_PER_AXIS}",
+                )
+            axes.append(resolution * np.arange(first, last + 1, dtype=np.float64))
+        gx, gy = np.meshgrid(axes[0], axes[1], indexing="ij")
+        try:
+            z = np.broadcast_to(np.asarray(terrain.height(gx, gy), dtype=np.float64), gx.shape)
+        except (TypeError, ValueError) as exc:
+            raise TerrainError(
+                "terrain",
+                f"{type(terrain).__name__}.height must return heights of the shape of its "
+                f"inputs {gx.shape} [m]: {exc}",
+            ) from exc
+        bad = np.argwhere(~np.isfinite(z))
+        if bad.size:
+            i, j = (int(k) for k in bad[0])
+            raise TerrainError(
+                "terrain",
+                f"{type(terrain).__name__}.height returned {_show(z[i, j])} at "
+                f"({_show(gx[i, j])}, {_show(gy[i, j])}) m; heights must be finite",
+            )
+        return cls(axes[0], axes[1], z)
+
+    def sampling_error(self, terrain: Terrain) -> tuple[float, float]:
+        """How far this grid's interpolation is from a terrain, between the nodes.
+
+        The bilinear interpolant is exact at the nodes; its error is largest between them.
+        The height error is measured at every cell's centre and at the midpoint of every
+        cell edge, the gradient error at every cell's centre.
+
+        Args:
+            terrain: The terrain the grid samples (e.g. by :meth:`sample`).
+
+        Returns:
+            ``(height_error, gradient_error)``: the largest abs(terrain height - grid height)
+            [m] over those points, and the largest abs difference of a gradient component
+            [m/m] over the cell centres.
+        """
+        xm = 0.5 * (self.x[:-1] + self.x[1:])
+        ym = 0.5 * (self.y[:-1] + self.y[1:])
+        height_error = 0.0
+        for px, py in ((xm, ym), (xm, self.y), (self.x, ym)):
+            gx, gy = np.meshgrid(px, py, indexing="ij")
+            diff = np.abs(np.asarray(terrain.height(gx, gy)) - self.height(gx, gy))
+            height_error = max(height_error, float(np.max(diff)))
+        gx, gy = np.meshgrid(xm, ym, indexing="ij")
+        gradient_diff = np.abs(np.asarray(terrain.gradient(gx, gy)) - self.gradient(gx, gy))
+        return height_error, float(np.max(gradient_diff))
+
+    @classmethod
+    def stairs(
+        cls,
+        *,
+        step_height_m: float = 0.05,
+        tread_depth_m: float = 0.3,
+        count: int = 5,
+        direction_deg: float = 90.0,
+        first_edge_m: float = 0.0,
+        extent_m: float = 4.0,
+        resolution_m: float = 0.01,
+    ) -> Heightfield:
+        """A flight of stairs: ``count`` risers of ``step_height_m``, ``tread_depth_m`` apart.
+
+        With u = (cos direction_deg, sin direction_deg) and s = (x, y) . u, the k-th edge
+        (k = 0 ... count - 1) is the line s = first_edge_m + k tread_depth_m, and the height is
+        step_height_m times the number of edges at or behind the point: 0 before the first
+        edge, k + 1 on the k-th tread, count * step_height_m on the landing beyond the last.
+        The grid is the square of side ``extent_m`` centred on the origin (as
+        :meth:`random`); a node within 1e-9 treads of an edge counts as on it (the raised
+        side). Between the nodes the interpolation turns each riser into a ramp one cell wide
+        that ends at the edge; along x or y (direction a multiple of 90 deg) and with the
+        edges on grid lines (offsets multiples of the spacing) the ramp lies in the cells just
+        before the edges, and the treads are exact. No random draw: the same arguments give
+        the same stairs.
+
+        Args:
+            step_height_m: Height of each riser [m], finite (negative: stairs down).
+            tread_depth_m: Distance between consecutive edges along u [m], > 0.
+            count: Number of risers, >= 1.
+            direction_deg: Direction of u, the way up, counter-clockwise from +x [deg].
+            first_edge_m: Offset of the first edge from the origin along u [m].
+            extent_m: Side of the square grid [m], > 0.
+            resolution_m: Wanted node spacing [m], as in :meth:`random`.
+
+        Returns:
+            The heightfield.
+        """
+        rise = _real("step_height_m", step_height_m)
+        tread = _real("tread_depth_m", tread_depth_m, "> 0 [m]")
+        if tread <= 0.0:
+            raise TerrainError("tread_depth_m", f"must be > 0 [m], got {_show(tread_depth_m)}")
+        if isinstance(count, bool) or not isinstance(count, numbers.Integral) or count < 1:
+            raise TerrainError("count", f"must be an int >= 1, got {count!r}")
+        ux, uy = _unit_xy(_real("direction_deg", direction_deg))
+        first = _real("first_edge_m", first_edge_m)
+        axis = _square_axis(extent_m, resolution_m)
+        gx, gy = np.meshgrid(axis, axis, indexing="ij")
+        s = gx * ux + gy * uy
+        # edges at or behind the point, with a relative slack for the rounding of s on an edge
+        passed = np.floor((s - first) / tread + 1e-9) + 1.0
+        z = rise * np.clip(passed, 0.0, float(count))
+        return cls(axis, axis, z)
+
+    @classmethod
+    def boulders(
+        cls,
+        seed: int,
+        *,
+        count: int = 20,
+        radius_range_m: tuple[float, float] = (0.05, 0.2),
+        height_range_m: tuple[float, float] = (0.02, 0.08),
+        extent_m: float = 2.0,
+        resolution_m: float = 0.01,
+    ) -> Heightfield:
+        """A seeded field of boulders on flat ground at z = 0.
+
+        Each boulder is the upper half of an ellipsoid of revolution: radius R on the ground,
+        height H at its centre, h = H sqrt(1 - r^2 / R^2) at a distance r < R from it. Where
+        boulders overlap the ground is the highest of them (the union of the rocks). The
+        layout is :func:`boulder_layout` of the same arguments: centres uniform in the square
+        of side ``extent_m`` centred on the origin (the grid, as :meth:`random`), radii and
+        heights uniform in their ranges. The same arguments always give the same field.
+
+        Args:
+            seed: Seed of ``numpy.random.default_rng``, an int >= 0.
+            count: Number of boulders, >= 0.
+            radius_range_m: (smallest, largest) ground radius [m], 0 < smallest <= largest.
+            height_range_m: (smallest, largest) height [m], 0 <= smallest <= largest.
+            extent_m: Side of the square [m], > 0.
+            resolution_m: Wanted node spacing [m], as in :meth:`random`.
+
+        Returns:
+            The heightfield.
+        """
+        axis = _square_axis(extent_m, resolution_m)
+        layout = boulder_layout(
+            seed,
+            count=count,
+            radius_range_m=radius_range_m,
+            height_range_m=height_range_m,
+            extent_m=extent_m,
+        )
+        gx, gy = np.meshgrid(axis, axis, indexing="ij")
+        z = np.zeros_like(gx)
+        for bx, by, radius, height in layout:
+            r2 = ((gx - bx) ** 2 + (gy - by) ** 2) / (radius * radius)
+            z = np.maximum(z, height * np.sqrt(np.maximum(1.0 - r2, 0.0)))
         return cls(axis, axis, z)
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -1093,8 +1599,212 @@ class Heightfield(Terrain):
 
     @property
     def spec(self) -> str | None:
-        """``"heightfield:PATH"`` for a grid read from a file, else None."""
-        return None if self.source is None else f"heightfield:{self.source}"
+        """``"heightfield:PATH"`` for a grid read from a ``.npz`` or ``.csv`` file, else None."""
+        if self.source is None or Path(self.source).suffix.lower() not in (".npz", ".csv"):
+            return None
+        return f"heightfield:{self.source}"
+
+
+def boulder_layout(
+    seed: int,
+    *,
+    count: int = 20,
+    radius_range_m: tuple[float, float] = (0.05, 0.2),
+    height_range_m: tuple[float, float] = (0.02, 0.08),
+    extent_m: float = 2.0,
+) -> FloatArray:
+    """The boulders of :meth:`Heightfield.boulders`: rows (x [m], y [m], radius [m], height [m]).
+
+    ``numpy.random.default_rng(seed)`` draws, in this order, the ``count`` centres' x, their
+    y (each uniform in [-extent_m / 2, extent_m / 2)), the radii and the heights (uniform in
+    their ranges).
+
+    Args:
+        seed: Seed of ``numpy.random.default_rng``, an int >= 0.
+        count: Number of boulders, >= 0.
+        radius_range_m: (smallest, largest) ground radius [m], 0 < smallest <= largest.
+        height_range_m: (smallest, largest) height [m], 0 <= smallest <= largest.
+        extent_m: Side of the square of the centres [m], > 0.
+
+    Returns:
+        A read-only array (count, 4).
+    """
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise TerrainError("seed", f"must be an int >= 0, got {seed!r}")
+    if isinstance(count, bool) or not isinstance(count, numbers.Integral) or count < 0:
+        raise TerrainError("count", f"must be an int >= 0, got {count!r}")
+    r_low, r_high = _pair("radius_range_m", radius_range_m, positive=False)
+    if not 0.0 < r_low <= r_high:
+        raise TerrainError(
+            "radius_range_m", f"must satisfy 0 < smallest <= largest [m], got {radius_range_m!r}"
+        )
+    h_low, h_high = _pair("height_range_m", height_range_m, positive=False)
+    if not 0.0 <= h_low <= h_high:
+        raise TerrainError(
+            "height_range_m", f"must satisfy 0 <= smallest <= largest [m], got {height_range_m!r}"
+        )
+    extent = _real("extent_m", extent_m, "> 0 [m]")
+    if extent <= 0.0:
+        raise TerrainError("extent_m", f"must be > 0 [m], got {_show(extent_m)}")
+    rng = np.random.default_rng(int(seed))
+    n = int(count)
+    layout = np.column_stack(
+        (
+            rng.uniform(-extent / 2.0, extent / 2.0, n),
+            rng.uniform(-extent / 2.0, extent / 2.0, n),
+            rng.uniform(r_low, r_high, n),
+            rng.uniform(h_low, h_high, n),
+        )
+    )
+    layout.setflags(write=False)
+    return layout
+
+
+# --------------------------------------------------------------------------------------------
+# Sampling any terrain into the kernel's heightfield
+# --------------------------------------------------------------------------------------------
+
+#: Default node spacing of a sampled terrain [m]: the bilinear interpolation's error on a
+#: smooth terrain is about (|h_xx| + |h_yy|) spacing^2 / 8, 3.1e-5 m measured on 2 cm bumps of
+#: 0.8 m wavelength (docs/terrain.rst), below the contact's static penetration; 1 cm keeps the
+#: paper's UAV's default square (2.8 m) at 281 x 281 nodes (0.6 MB).
+SAMPLING_RESOLUTION_M = 0.01
+#: Default travel allowance of the sampled square beyond the vehicle's footprint [m]: a landing
+#: at the paper's speeds (V_Y up to 2 m/s) moves the footpads a few decimetres after touchdown.
+SAMPLING_TRAVEL_MARGIN_M = 1.0
+#: A sampled terrain whose interpolation is farther than this from the terrain warns [m]: a
+#: fifth of the contact's static penetration under the paper's UAV on flat ground (0.25 mm,
+#: measured in docs/terrain.rst), so the sampled ground moves the resting footpads by less.
+SAMPLING_TOLERANCE_M = 5e-5
+
+
+class TerrainSamplingWarning(UserWarning):
+    """A terrain sampled into a heightfield is coarser than the tolerance, or left behind."""
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class TerrainSampling:
+    """How a terrain without a compiled form is sampled into the kernel's heightfield.
+
+    The square of half-side ``half_extent_m`` around ``center_xy`` is sampled with
+    :meth:`Heightfield.sample`; outside it the sampled ground continues at its border heights
+    (the heightfield's clamping), and a run whose footpads leave the square warns.
+
+    Attributes:
+        resolution_m: Node spacing [m], > 0.
+        half_extent_m: Half the side of the square [m], > 0; None (default): the vehicle's
+            footprint (the farthest footpad from the base at the nominal pose, plus its radius)
+            plus ``travel_margin_m``.
+        center_xy: World (x, y) of the square's centre [m]; None (default): the base's (x, y)
+            at the nominal pose, the origin for the landing functions' touchdown point.
+        travel_margin_m: Allowance beyond the footprint for the default extent [m], >= 0.
+        tolerance_m: A height error above this warns [m], >= 0.
+    """
+
+    resolution_m: float = SAMPLING_RESOLUTION_M
+    half_extent_m: float | None = None
+    center_xy: tuple[float, float] | None = None
+    travel_margin_m: float = SAMPLING_TRAVEL_MARGIN_M
+    tolerance_m: float = SAMPLING_TOLERANCE_M
+
+    def __post_init__(self) -> None:
+        for name in ("resolution_m", "half_extent_m"):
+            value = getattr(self, name)
+            if value is None and name == "half_extent_m":
+                continue
+            checked = _real(name, value, "> 0 [m]")
+            if checked <= 0.0:
+                raise TerrainError(name, f"must be > 0 [m], got {_show(value)}")
+            object.__setattr__(self, name, checked)
+        for name in ("travel_margin_m", "tolerance_m"):
+            value = getattr(self, name)
+            checked = _real(name, value, ">= 0 [m]")
+            if checked < 0.0:
+                raise TerrainError(name, f"must be >= 0 [m], got {_show(value)}")
+            object.__setattr__(self, name, checked)
+        if self.center_xy is not None:
+            object.__setattr__(
+                self, "center_xy", _pair("center_xy", self.center_xy, positive=False)
+            )
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class SamplingReport:
+    """What sampling a terrain gave: the grid and its error (:meth:`Heightfield.sampling_error`).
+
+    Attributes:
+        terrain: The sampled terrain's :meth:`Terrain.describe`.
+        resolution_m: Node spacing [m].
+        bounds: The grid's ((x_min, x_max), (y_min, y_max)) [m].
+        nodes: (nx, ny).
+        height_error_m: Largest height difference at the cell centres and edge midpoints [m].
+        gradient_error: Largest gradient-component difference at the cell centres [m/m].
+        tolerance_m: The height error above which the sampling warned [m].
+    """
+
+    terrain: str
+    resolution_m: float
+    bounds: tuple[tuple[float, float], tuple[float, float]]
+    nodes: tuple[int, int]
+    height_error_m: float
+    gradient_error: float
+    tolerance_m: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """The report as JSON-ready values (for a trajectory's metadata)."""
+        return {
+            "terrain": self.terrain,
+            "resolution_m": self.resolution_m,
+            "bounds_m": [list(self.bounds[0]), list(self.bounds[1])],
+            "nodes": list(self.nodes),
+            "height_error_m": self.height_error_m,
+            "gradient_error": self.gradient_error,
+            "tolerance_m": self.tolerance_m,
+        }
+
+
+def sample_terrain(
+    terrain: Terrain,
+    *,
+    half_extent_m: float,
+    center_xy: tuple[float, float] = (0.0, 0.0),
+    resolution_m: float = SAMPLING_RESOLUTION_M,
+    tolerance_m: float = SAMPLING_TOLERANCE_M,
+) -> tuple[Heightfield, SamplingReport]:
+    """Sample a terrain into a heightfield and measure the error; warn above the tolerance.
+
+    Args:
+        terrain: Any terrain.
+        half_extent_m: Half the side of the sampled square [m], > 0.
+        center_xy: World (x, y) of the square's centre [m].
+        resolution_m: Node spacing [m], > 0.
+        tolerance_m: A height error above this warns with :class:`TerrainSamplingWarning` [m].
+
+    Returns:
+        ``(heightfield, report)``.
+    """
+    field_ = Heightfield.sample(
+        terrain, half_extent_m=half_extent_m, center_xy=center_xy, resolution_m=resolution_m
+    )
+    height_error, gradient_error = field_.sampling_error(terrain)
+    report = SamplingReport(
+        terrain=terrain.describe(),
+        resolution_m=float(resolution_m),
+        bounds=field_.bounds,
+        nodes=(field_.x.size, field_.y.size),
+        height_error_m=height_error,
+        gradient_error=gradient_error,
+        tolerance_m=float(tolerance_m),
+    )
+    if height_error > tolerance_m:
+        warnings.warn(
+            f"{terrain.describe()} sampled every {resolution_m:g} m departs from its "
+            f"interpolation by up to {height_error:.3g} m (tolerance {tolerance_m:g} m, gradient "
+            f"error {gradient_error:.3g}); use a finer TerrainSampling(resolution_m=...)",
+            TerrainSamplingWarning,
+            stacklevel=3,
+        )
+    return field_, report
 
 
 # --------------------------------------------------------------------------------------------

@@ -8,16 +8,19 @@ and the joint indices of each leg. Simulation state (``q``, ``v``) lives elsewhe
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from uavland.actuators import ServoParams
 from uavland.axes import to_paper_axes
+from uavland.constants import STANDARD_GRAVITY
 from uavland.errors import ModelError, ParameterError
 from uavland.vehicle.checks import build_urdf_model, check_body_inertias
 from uavland.vehicle.kinematics import LEG_JOINTS, LegGeometry
@@ -131,14 +134,34 @@ class Vehicle:
         absorbers: Sequence[AbsorberMount] = (),
         urdf_text: str | None = None,
         nominal_q: ArrayLike | None = None,
+        servos: Mapping[str, ServoParams | None] | None = None,
+        package_dirs: Sequence[str | Path] = (),
     ) -> None:
         """Compose a vehicle from a Pinocchio model and its named parts (prefer the factories).
 
+        Args:
+            model: The Pinocchio model, free-flyer root.
+            name: Vehicle name.
+            footpads: The contact spheres.
+            gear: ``"adaptive"``, ``"conventional"`` or ``"custom"``.
+            params: The parameters of a paper-style vehicle, or None.
+            legs: The adaptive gear's legs.
+            absorbers: The shock absorbers' mounts.
+            urdf_text: The URDF the model was built from (for replays), or None.
+            nominal_q: The nominal configuration; default Pinocchio's neutral one.
+            servos: The joints driven by a servo, by name, in order, each with its own
+                :class:`~uavland.actuators.ServoParams` or None (the simulation's
+                ``Physics.servo``); default the three motor joints of each leg (none for a
+                vehicle without legs).
+            package_dirs: Folders in which ``package://`` mesh paths of the URDF are found.
+
         Raises:
             ModelError: The root joint is not a free flyer, there is no footpad, ``nominal_q``
-                has the wrong shape, or a body has a mass that is not finite and > 0 or a
-                rotational inertia that is not positive definite (the factories check the
-                triangle inequality and each URDF link too).
+                has the wrong shape, a servo's joint is not a one-degree-of-freedom joint, or a
+                body has a mass that is not finite and > 0 or a rotational inertia that is not
+                positive definite (the factories check the triangle inequality and each URDF
+                link too).
+            ParameterError: A servo names a joint that is not in the model.
         """
         if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
             raise ModelError("the model's root joint must be a free flyer (JointModelFreeFlyer)")
@@ -159,6 +182,20 @@ class Vehicle:
         q0.setflags(write=False)
         self._nominal_q = q0
         self.total_mass = float(pin.computeTotalMass(model))
+        self._joint_q = {
+            str(model.names[j]): int(model.joints[j].idx_q) for j in range(2, model.njoints)
+        }
+        self._joint_v = {
+            str(model.names[j]): int(model.joints[j].idx_v) for j in range(2, model.njoints)
+        }
+        if servos is None:
+            servos = {name: None for leg in self.legs for name in leg.joint_names[:3]}
+        _check_joint_names(model, "servos", list(servos))
+        for joint in servos:
+            if model.joints[model.getJointId(joint)].nv != 1:
+                raise ModelError(f"servo joint {joint!r} must have one degree of freedom")
+        self._servos: dict[str, ServoParams | None] = dict(servos)  # a dict pickles
+        self.package_dirs = tuple(str(d) for d in package_dirs)
 
     # ------------------------------------------------------------------------ factories
     @classmethod
@@ -224,8 +261,24 @@ class Vehicle:
         contact_frames: Sequence[str],
         contact_radius: float | Sequence[float] = 0.0,
         name: str | None = None,
+        *,
+        servos: Mapping[str, ServoParams] | None = None,
+        passive: Sequence[str] = (),
+        pose: Mapping[str, float] | None = None,
+        package_dirs: Sequence[str | Path] | None = None,
     ) -> Vehicle:
         """Load any URDF as a floating-base vehicle with the named contact frames.
+
+        Every actuated joint (each joint of the Pinocchio model after the free-flyer root: the
+        URDF's revolute, continuous and prismatic joints) gets a PD servo, unless it is named
+        in ``passive``. Its default gains hold the robot's weight (see ``docs/model.rst``):
+        :meth:`ServoParams.for_joint <uavland.actuators.ServoParams.for_joint>` with the load
+        torque ``m g h / n`` (m the mass [kg], h the mean distance of the contact soles from
+        the base at the nominal pose [m], n the number of contact frames) and the joint's
+        inertia (the diagonal of the joint-space mass matrix at the nominal pose), and the
+        URDF's ``<limit effort>`` as torque limit. ``servos`` replaces them joint by joint.
+        The servos' targets are the nominal pose: ``pose``, or the URDF's neutral
+        configuration (all joints at zero).
 
         The model is checked as it is loaded (:mod:`uavland.vehicle.checks`): every link moved
         by a joint (and the root link) has an ``<inertial>`` with a finite mass > 0, every
@@ -239,12 +292,23 @@ class Vehicle:
                 of a quadruped of ``example-robot-data``).
             contact_radius: Sphere radius [m], one for all or one per frame.
             name: Vehicle name; default the URDF's robot name.
+            servos: Servo parameters of some joints, by joint name (the others keep their
+                defaults), e.g. ``{"FL_KFE": ServoParams(kp=50.0, kd=0.5)}``.
+            passive: Joints left without a servo (free, or driven only by what the model
+                holds), by name.
+            pose: The nominal pose, joint values by name [rad or m] (others at zero); the
+                servos' targets and :meth:`nominal_configuration`.
+            package_dirs: Folders where the URDF's ``package://`` meshes are (the folder that
+                holds each package's folder); default example-robot-data's ``share`` folder
+                when that package is installed, else none.
 
         Raises:
             ModelError: The file is missing or unreadable (the message carries urdfdom's
                 reason), a link or a body fails the checks above (the message names the file,
                 the link and the value), or a frame is not in the model.
-            ParameterError: A radius is negative or the counts do not match.
+            ParameterError: A radius is negative or the counts do not match; ``servos``,
+                ``passive`` or ``pose`` name joints that are not in the model (the message
+                names them), or a pose value is not finite.
         """
         path = Path(path)
         if not path.is_file():
@@ -275,12 +339,37 @@ class Vehicle:
             Footpad(f, _frame_id(model, f), r, i + 1)
             for i, (f, r) in enumerate(zip(frames, radii, strict=True))
         ]
+        given = dict(servos or {})
+        _check_joint_names(model, "servos", list(given))
+        _check_joint_names(model, "passive", list(passive))
+        for joint, params in given.items():
+            if not isinstance(params, ServoParams):
+                raise ParameterError("servos", f"{joint!r} needs a ServoParams, got {params!r}")
+        q0 = pin.neutral(model)
+        if pose is not None:
+            _check_joint_names(model, "pose", list(pose))
+            for joint, value in pose.items():
+                if not math.isfinite(float(value)):
+                    raise ParameterError("pose", f"{joint!r} must be finite, got {value!r}")
+                q0[model.joints[model.getJointId(joint)].idx_q] = float(value)
+        if package_dirs is None:
+            package_dirs = _default_package_dirs()
+        plain = cls(model, name=name or model.name, footpads=footpads, nominal_q=q0)
+        actuated = [
+            str(model.names[j])
+            for j in range(2, model.njoints)
+            if model.joints[j].nv == 1 and model.names[j] not in set(passive)
+        ]
+        defaults = _default_servos(plain, actuated, q0)
         return cls(
             model,
             name=name or model.name,
             footpads=footpads,
             gear="custom",
             urdf_text=path.read_text(),
+            nominal_q=q0,
+            servos={j: given.get(j, defaults[j]) for j in actuated},
+            package_dirs=package_dirs,
         )
 
     # ------------------------------------------------------------------------ accessors
@@ -303,6 +392,53 @@ class Vehicle:
     def joint_names(self) -> tuple[str, ...]:
         """Names of the model's joints after the root (Pinocchio order)."""
         return tuple(self._model.names[2:])
+
+    @property
+    def servos(self) -> Mapping[str, ServoParams | None]:
+        """Servo parameters by joint name, in servo order, read-only.
+
+        None stands for the simulation's ``Physics.servo`` (the paper's UAV).
+        """
+        return MappingProxyType(self._servos)
+
+    @property
+    def servo_joint_names(self) -> tuple[str, ...]:
+        """Names of the joints driven by a servo, in the order of servo arrays."""
+        return tuple(self._servos)
+
+    def joint_positions(self, q: ArrayLike, names: Sequence[str] | None = None) -> dict[str, float]:
+        """Joint values of a configuration by name [rad or m] (default every joint).
+
+        Raises:
+            ParameterError: A name is not a joint of the model (the message names it).
+        """
+        return self._by_name(q, names, self._joint_q, self.nq, "q")
+
+    def joint_velocities(
+        self, v: ArrayLike, names: Sequence[str] | None = None
+    ) -> dict[str, float]:
+        """Joint rates of a velocity by name [rad/s or m/s] (default every joint).
+
+        Raises:
+            ParameterError: A name is not a joint of the model (the message names it).
+        """
+        return self._by_name(v, names, self._joint_v, self.nv, "v")
+
+    def _by_name(
+        self,
+        values: ArrayLike,
+        names: Sequence[str] | None,
+        index: dict[str, int],
+        size: int,
+        what: str,
+    ) -> dict[str, float]:
+        array = np.asarray(values, dtype=float)
+        if array.shape != (size,):
+            raise ParameterError(what, f"must have shape ({size},), got {array.shape}")
+        if names is None:
+            return {n: float(array[i]) for n, i in index.items()}
+        _check_joint_names(self._model, "names", list(names))
+        return {n: float(array[index[n]]) for n in names}
 
     @property
     def n_footpads(self) -> int:
@@ -428,6 +564,49 @@ class Vehicle:
             f"Vehicle(name={self.name!r}, gear={self.gear!r}, mass={self.total_mass:.4g} kg, "
             f"nq={self.nq}, nv={self.nv}, footpads={self.n_footpads})"
         )
+
+
+def _check_joint_names(model: pin.Model, field: str, names: Sequence[str]) -> None:
+    """Raise ParameterError naming every entry of ``names`` that is not a joint of the model."""
+    known = [str(model.names[j]) for j in range(2, model.njoints)]
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        hint = ", ".join(known[:16]) + (" ..." if len(known) > 16 else "")
+        raise ParameterError(
+            field, f"unknown joint(s) {unknown} in model {model.name!r} (joints: {hint})"
+        )
+
+
+def _default_servos(
+    vehicle: Vehicle, joints: Sequence[str], q: NDArray[np.float64]
+) -> dict[str, ServoParams]:
+    """Servos that hold the vehicle's weight at the nominal pose (see :meth:`from_urdf`)."""
+    model = vehicle.model
+    soles = vehicle.footpad_soles_body(q)
+    height = max(float(np.mean(np.linalg.norm(soles, axis=1))), 1e-3)  # [m]
+    load = vehicle.total_mass * STANDARD_GRAVITY * height / vehicle.n_footpads  # [N m]
+    mass_matrix = pin.crba(model, model.createData(), q)
+    out: dict[str, ServoParams] = {}
+    for joint in joints:
+        j = model.getJointId(joint)
+        idx_v = int(model.joints[j].idx_v)
+        effort = float(model.effortLimit[idx_v])
+        out[joint] = ServoParams.for_joint(
+            load_torque=load,
+            inertia=float(mass_matrix[idx_v, idx_v]),
+            torque_limit=effort if math.isfinite(effort) and effort > 0.0 else None,
+        )
+    return out
+
+
+def _default_package_dirs() -> tuple[str, ...]:
+    """example-robot-data's ``share`` folder (``package://example-robot-data/...``), if any."""
+    from uavland.robots import example_robot_data_dir
+
+    try:
+        return (str(example_robot_data_dir().parent.parent),)
+    except ModelError:
+        return ()
 
 
 def _frame_id(model: pin.Model, name: str) -> int:

@@ -1161,7 +1161,14 @@ class Replay:
                 f"vehicle {self.vehicle.name!r} has no URDF text: its visual model comes from it"
             )
         try:
-            return pin.buildGeomFromUrdfString(self.vehicle.model, text, pin.GeometryType.VISUAL)
+            # package:// meshes are looked for in the vehicle's package_dirs (then on
+            # ROS_PACKAGE_PATH, as Pinocchio always does)
+            return pin.buildGeomFromUrdfString(
+                self.vehicle.model,
+                text,
+                pin.GeometryType.VISUAL,
+                package_dirs=list(getattr(self.vehicle, "package_dirs", ())),
+            )
         except (RuntimeError, ValueError) as exc:
             raise ModelError(
                 f"Pinocchio cannot build the visual model of {self.vehicle.name!r}: {exc}"
