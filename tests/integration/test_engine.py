@@ -675,9 +675,9 @@ def _example_robot_data_urdf(relative: str) -> Path:
 def solo12_locked() -> Vehicle:
     """Solo12 with its 12 motor joints locked at the standing pose.
 
-    from_urdf vehicles get no servos, and the locked mode of ServoParams only applies to the
-    paper's legs: unactuated, solo's legs fold and its base sinks through the ground (only
-    the feet have contacts). So the joints are locked here with pin.buildReducedModel.
+    A rigid robot with a free base and only its feet in contact: the joints are removed
+    with pin.buildReducedModel (not held by servos, which from_urdf now gives them: see
+    tests/integration/test_robots.py), so the test sees the contacts alone.
     """
     path = _example_robot_data_urdf("solo_description/robots/solo12.urdf")
     full = Vehicle.from_urdf(path, SOLO_FEET, SOLO_FOOT_RADIUS)
