@@ -17,11 +17,13 @@ from uavland.absorber import AbsorberParams
 from uavland.actuators import ServoParams
 from uavland.axes import from_paper_axes, paper_roll, to_paper_axes
 from uavland.contact import ContactParams, FrictionParams
+from uavland.controllers import StandingController
 from uavland.errors import (
     AdaptationError,
     KinematicsError,
     ModelError,
     ParameterError,
+    PhysicsMismatchWarning,
     SimulationDiverged,
     TerrainError,
     UavlandError,
@@ -65,6 +67,7 @@ def __getattr__(name: str) -> object:
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_SWEEP_NAMES))
 
+
 __all__ = [
     "AbsorberParams",
     "ContactParams",
@@ -73,6 +76,7 @@ __all__ = [
     "Physics",
     "ServoParams",
     "ServoCommand",
+    "StandingController",
     "Simulation",
     "State",
     "Trajectory",
@@ -98,6 +102,7 @@ __all__ = [
     "LegGeometry",
     "ModelError",
     "ParameterError",
+    "PhysicsMismatchWarning",
     "SimulationDiverged",
     "Slope",
     "Step",
