@@ -11,7 +11,6 @@ The build treats every warning as an error, and nothing is suppressed: there is 
 from __future__ import annotations
 
 import importlib.util
-import os
 import sys
 from pathlib import Path
 
@@ -34,25 +33,52 @@ release = uavland.__version__
 version = ".".join(release.split(".")[:2])
 
 # -- Extensions ---------------------------------------------------------------------------------
+# docs/_ext: this build's own extension (replays, the gallery's figure scraper, the inventories)
+sys.path.insert(0, str(Path(__file__).resolve().parent / "_ext"))
+from uavland_docs import write_inventories  # noqa: E402  (needs the path above)
+
 extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.napoleon",
     "sphinx.ext.mathjax",
     "sphinx.ext.viewcode",
+    "sphinx.ext.intersphinx",
+    "sphinx_gallery.gen_gallery",
+    "uavland_docs",
 ]
 
-# Intersphinx (links to the Python and NumPy docs) is OFF by default. Sphinx logs a failed
-# inventory fetch as an untyped warning, which -W turns into an error and which
-# ``suppress_warnings`` cannot filter; so an offline build (CI without network, this project's
-# sandbox) would fail. Set UAVLAND_DOCS_INTERSPHINX=1 for an online build with the links; it
-# then fails if the inventories cannot be fetched within the timeout.
-if os.environ.get("UAVLAND_DOCS_INTERSPHINX", "") == "1":
-    extensions.append("sphinx.ext.intersphinx")
-    intersphinx_mapping = {
-        "python": ("https://docs.python.org/3", None),
-        "numpy": ("https://numpy.org/doc/stable", None),
-    }
-    intersphinx_timeout = 1  # [s]
+# -- Intersphinx --------------------------------------------------------------------------------
+# Links to Python, NumPy, SciPy, Matplotlib, pandas and Pinocchio from inventories written here,
+# from the table in _ext/uavland_docs.py (the objects these docs refer to, with their public
+# URLs), and never fetched: the project's machines and CI reach no documentation site, and a
+# failed fetch is a warning, which -W makes an error. The links point at the public sites.
+intersphinx_mapping = write_inventories(_GENERATED / "inventories")
+intersphinx_timeout = 1  # [s] (nothing is fetched; a bound all the same)
+
+# -- Gallery (sphinx-gallery) -------------------------------------------------------------------
+# docs/gallery/*.py run at every build (each one timed on the build's
+# sg_execution_times page); their figures and outputs become docs/auto_gallery/ (not committed).
+sphinx_gallery_conf = {
+    "examples_dirs": "gallery",
+    "gallery_dirs": "auto_gallery",
+    "filename_pattern": r"/plot_",
+    "within_subsection_order": "uavland_docs.GalleryOrder",
+    # uavland's plot functions return their Figures without pyplot: the scraper takes them
+    # from the example's variables (and pyplot's own figures, if an example makes any)
+    "image_scrapers": ("uavland_docs", "matplotlib"),
+    # a Replay or a DataFrame as a block's last expression shows as HTML, as in a notebook
+    "capture_repr": ("_repr_html_",),
+    # the downloadable notebooks display the figures uavland returns (it never sets a backend)
+    "first_notebook_cell": "%matplotlib inline",
+    # the figures always show the current code: rerun every example, also when unchanged
+    "run_stale_examples": True,
+    "abort_on_example_error": True,
+    "download_all_examples": False,
+    "remove_config_comments": True,
+    "reset_modules": ("matplotlib",),
+    "show_signature": False,
+    "backreferences_dir": None,
+}
 
 # -- Autodoc and napoleon -----------------------------------------------------------------------
 autodoc_typehints = "description"
@@ -72,7 +98,8 @@ napoleon_use_ivar = True
 nitpicky = False
 
 # -- Sources ------------------------------------------------------------------------------------
-exclude_patterns = ["_build"]
+# gallery/: the examples' sources (sphinx-gallery reads them, Sphinx reads its output)
+exclude_patterns = ["_build", "gallery"]
 root_doc = "index"
 
 # -- HTML ---------------------------------------------------------------------------------------

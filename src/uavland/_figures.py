@@ -2,8 +2,9 @@
 
 Figures are made with matplotlib's object-oriented API (:class:`matplotlib.figure.Figure`),
 never through pyplot, so no plot call selects or changes matplotlib's backend: a Jupyter
-notebook keeps its inline backend, and a returned Figure is displayed there as the cell's
-value. A figure drawn into axes the caller gives belongs to the caller's figure.
+notebook keeps its inline backend, and with it on (``%matplotlib inline``) a returned Figure
+is displayed as the cell's value. A figure drawn into axes the caller gives belongs to the
+caller's figure.
 """
 
 from __future__ import annotations

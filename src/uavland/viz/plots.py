@@ -5,10 +5,11 @@ given (``axes=``: the panels, e.g. the array ``plt.subplots(2, 2)`` returns) or 
 figure made with matplotlib's object-oriented API, and it saves the figure when given a path
 (.png, .pdf, .svg, ...: the suffix gives the format; .pdf and .svg are vector graphics;
 ``dpi`` is the resolution of a raster file). No function selects or changes matplotlib's
-backend, so a Jupyter notebook keeps its inline backend and shows a returned figure as the
-cell's value (a figure made here is not managed by pyplot: ``plt.show()`` does not show it;
-``fig.savefig`` or the notebook does). matplotlib is imported when first used
-(``pip install 'uavland[viz]'``).
+backend, so a Jupyter notebook keeps its inline backend and, once that backend is on
+(``%matplotlib inline``, or any pyplot import), shows a returned figure as the cell's value
+(measured: without it the cell shows ``<Figure size ...>`` text). A figure made here is not
+managed by pyplot: ``plt.show()`` does not show it; ``fig.savefig`` or the notebook does.
+matplotlib is imported when first used (``pip install 'uavland[viz]'``).
 
 The paper's figures, panel for panel (its published values, from :mod:`uavland.paper`, are
 overlaid where it gives them, each with a legend entry starting "paper"):
@@ -233,7 +234,8 @@ def plot_drop(
                 ls="none",
                 marker="x",
                 color=colour,
-                label="peak normal force (supremum over the run)",
+                # one legend entry for the markers of every leg
+                label="peak normal force (supremum over the run)" if k == 0 else None,
             )
     strokes = tr.stroke.shape[1] >= max(chosen)
     if strokes:
@@ -249,7 +251,12 @@ def plot_drop(
             )
     else:
         a_stroke.plot(t, _stability(tr, history).d_min, color=colour, label=label, gid=GID_RESULT)
-    which = f"leg {chosen[0]}" if not several else "legs " + ", ".join(map(str, chosen))
+    if not several:
+        which = f"leg {chosen[0]}"
+    elif list(chosen) == list(range(1, tr.normal_force.shape[1] + 1)):
+        which = "every leg"
+    else:
+        which = "legs " + ", ".join(map(str, chosen))
     a_roll.set_title("(a) roll angle")
     a_roll.set_ylabel(ROLL_LABEL)
     a_vz.set_title("(b) vertical velocity")
@@ -257,7 +264,7 @@ def plot_drop(
     a_force.set_title(f"(c) normal force on the footpad, {which}")
     a_force.set_ylabel(FORCE_LABEL)
     if strokes:
-        a_stroke.set_title(f"(d) cushion stroke of the shock absorber, {which}")
+        a_stroke.set_title(f"(d) cushion stroke, {which}")
         a_stroke.set_ylabel(STROKE_LABEL)
     else:
         a_stroke.set_title("(d) stability distance (no shock absorbers)")
