@@ -670,13 +670,10 @@ def map_search(
     tiers = [_tier(i, n) for i in range(n)]
     results: dict[str, Result] = {}
     while asks:
-        # Slowest first, so that the round does not end waiting on one long landing: the
-        # stable ones are the long ones, and on the paper's map they lie at the lower speeds
-        # (down the slope), the overturning ones above.
-        order = sorted(((k, i) for i, ks in asks.items() for k in ks))
         tasks = {
             (i, k): prototype.with_point(slopes_deg[i], lattice_speed(k, spec.resolution))
-            for k, i in order
+            for i, ks in asks.items()
+            for k in sorted(ks)
         }
         got = yield list(tasks.values())
         for (i, k), task in tasks.items():
