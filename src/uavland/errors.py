@@ -99,6 +99,10 @@ class InitialPenetrationError(ParameterError):
         super().__init__("state", message)
 
 
+class TaskTimeout(UavlandError):
+    """A simulation ran past its wall-clock budget (a sweep task's ``timeout``)."""
+
+
 class StoreError(ParameterError):
     """A results store (``--db``) cannot be used: damaged, another application's, locked.
 

@@ -61,7 +61,7 @@ from uavland.errors import (
     AdaptationError,
     SimulationDiverged,
     StableStepWarning,
-    UavlandError,
+    TaskTimeout,
 )
 from uavland.physics import Physics
 from uavland.scenarios import touchdown_state
@@ -158,8 +158,6 @@ def _hull_order(points: NDArray[np.float64]) -> list[int]:
     return lower[:-1] + upper[:-1]
 
 
-class TaskTimeout(UavlandError):
-    """A simulation ran past its wall-clock budget."""
 
 
 def is_excluded(slope_deg: float, vy: float, vz: float) -> bool:
