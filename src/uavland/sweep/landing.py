@@ -158,8 +158,6 @@ def _hull_order(points: NDArray[np.float64]) -> list[int]:
     return lower[:-1] + upper[:-1]
 
 
-
-
 def is_excluded(slope_deg: float, vy: float, vz: float) -> bool:
     """Whether the paper leaves the point out: the ground falls away faster than vz.
 
