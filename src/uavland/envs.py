@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from uavland._optional import require
 from uavland.constants import DEFAULT_DT, STANDARD_GRAVITY
 from uavland.contact_step import MODE_STICK
 from uavland.errors import (
@@ -40,13 +41,10 @@ from uavland.sweep.landing import CERTIFICATE_MARGIN, tipping_barrier
 from uavland.terrain import Flat, Slope, Step, Terrain
 from uavland.vehicle.model import Vehicle
 
-try:
-    import gymnasium as gym
-    from gymnasium import spaces
-except ImportError as exc:  # pragma: no cover - the rl extra is installed in development
-    raise ParameterError(
-        "gymnasium", "is not installed; uavland.envs needs it: pip install 'uavland[rl]'"
-    ) from exc
+# Without the rl extra this says what to install; with it, the imports below find it loaded.
+require("gymnasium", "rl", "uavland.envs", "gymnasium.spaces")
+import gymnasium as gym  # noqa: E402
+from gymnasium import spaces  # noqa: E402
 
 #: The id under which :class:`LandingEnv` is registered with Gymnasium.
 ENV_ID = "uavland/Landing-v0"

@@ -1224,14 +1224,9 @@ class Heightfield(Terrain):
                 a projected one whose unit is not the metre (reproject first, e.g. to UTM);
                 cells holding the no-data value or NaN.
         """
-        try:
-            import rasterio
-            import rasterio.errors
-        except ImportError as exc:
-            raise ParameterError(
-                "rasterio",
-                "is not installed; Heightfield.from_geotiff needs it: pip install 'uavland[geo]'",
-            ) from exc
+        from uavland._optional import require
+
+        rasterio = require("rasterio", "geo", "Heightfield.from_geotiff", "rasterio.errors")
         p = Path(path)
         if not p.is_file():
             raise TerrainError("path", f"no such file: {str(p)!r}")

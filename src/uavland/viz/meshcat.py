@@ -52,11 +52,9 @@ import io
 import json
 import math
 import os
-import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 import uuid
 import warnings
@@ -69,6 +67,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from uavland._optional import require
 from uavland.errors import ModelError, ParameterError, TerrainError, UavlandError
 from uavland.trajectory import Trajectory
 from uavland.viz.meshcat_server import LOOPBACK
@@ -197,17 +196,9 @@ def import_meshcat() -> Any:
     Raises:
         ParameterError: Meshcat is not installed (the message says what to install).
     """
-    try:
-        import meshcat
-        import meshcat.animation
-        import meshcat.geometry
-        import meshcat.path
-        import umsgpack  # noqa: F401  (meshcat's wire format, used by the HTML writer)
-    except ImportError as exc:
-        raise ParameterError(
-            "meshcat", f"is not installed; the replays need it: {INSTALL_HINT}"
-        ) from exc
-    return meshcat
+    # umsgpack: meshcat's wire format, used by the HTML writer
+    submodules = ("meshcat.animation", "meshcat.geometry", "meshcat.path", "umsgpack")
+    return require("meshcat", "viz", "a replay", *submodules)
 
 
 def load_trajectory(path: str | os.PathLike[str]) -> Trajectory:
@@ -1921,22 +1912,14 @@ def _start_server(host: str) -> tuple[subprocess.Popen[bytes], str]:
 
 
 def wait_for_interrupt(poll_s: float = 1.0) -> None:
-    """Block until Ctrl-C or SIGTERM (keeps a live viewer's server running meanwhile).
+    """Block until Ctrl-C, SIGTERM or SIGHUP (keeps a live viewer's server running meanwhile).
 
-    SIGTERM is turned into a KeyboardInterrupt while waiting, so that the caller's cleanup
-    (:meth:`Replay.close`) runs: Meshcat's server lives in a session of its own and would
-    otherwise outlive a terminated command.
+    The termination signals are turned into a KeyboardInterrupt while waiting
+    (:func:`uavland._status.interruptible`, the command line's own rule), so that the caller's
+    cleanup (:meth:`Replay.close`) runs.
     """
+    from uavland._status import interruptible
 
-    def interrupt(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt
-
-    in_main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, interrupt) if in_main else None
-    try:
-        with contextlib.suppress(KeyboardInterrupt):
-            while True:
-                time.sleep(poll_s)
-    finally:
-        if in_main:
-            signal.signal(signal.SIGTERM, previous)
+    with interruptible(), contextlib.suppress(KeyboardInterrupt):
+        while True:
+            time.sleep(poll_s)

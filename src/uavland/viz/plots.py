@@ -146,6 +146,24 @@ def _figure_legend(fig: Figure, axes: Sequence[Axes], ncol: int = 2) -> None:
         )
 
 
+def _finish(
+    fig: Figure,
+    grid: Any,
+    legend: bool,
+    title: str | None,
+    path: str | Path | None,
+    dpi: float,
+) -> Figure:
+    """What every landing figure ends with: its legend, its title, its file."""
+    if legend:
+        _legend(grid.ravel())
+    if title:
+        fig.suptitle(title)
+    if path is not None:
+        save(fig, path, dpi)
+    return fig
+
+
 def _describe(settings: Mapping[str, Any]) -> str:
     return (
         f"{settings.get('gear', '')} gear on {settings.get('terrain', '')}: descent "
@@ -275,15 +293,14 @@ def plot_drop(
             ax.set_xlabel(TIME_LABEL)
     for ax in grid.ravel():
         ax.grid(True, alpha=0.3)
-    if legend:
-        _legend(grid.ravel())
-    if title is None and created:
-        title = _describe(settings)
-    if title:
-        fig.suptitle(title)
-    if path is not None:
-        save(fig, path, dpi)
-    return fig
+    return _finish(
+        fig,
+        grid,
+        legend,
+        title if title is not None or not created else _describe(settings),
+        path,
+        dpi,
+    )
 
 
 def plot_landing(
@@ -350,15 +367,14 @@ def plot_landing(
     for ax in grid.ravel():
         ax.set_xlabel(TIME_LABEL)
         ax.grid(True, alpha=0.3)
-    if legend:
-        _legend(grid.ravel())
-    if title is None and created:
-        title = _describe(settings)
-    if title:
-        fig.suptitle(title)
-    if path is not None:
-        save(fig, path, dpi)
-    return fig
+    return _finish(
+        fig,
+        grid,
+        legend,
+        title if title is not None or not created else _describe(settings),
+        path,
+        dpi,
+    )
 
 
 # ----------------------------------------------------------------------- the paper's figures
