@@ -197,13 +197,14 @@ def adapt(
 def footpad_clearances(vehicle: Vehicle, terrain: Terrain, q: ArrayLike) -> NDArray[np.float64]:
     """Distance of each contact sphere above the terrain's tangent plane [m] (negative inside).
 
-    Uses the contact module's rule: the sphere's centre against the tangent plane at the point
-    of the terrain directly below it.
+    The engine's rule, :meth:`Terrain.sphere_contact <uavland.terrain.Terrain.sphere_contact>`:
+    the sphere's centre against the tangent plane at the point of the terrain directly below
+    it (or against a step's riser and edge where they are nearer).
     """
     centres = vehicle.footpad_positions(q)
     radius = np.array([f.radius for f in vehicle.footpads])
-    height, normal = terrain.height_and_normal(centres[:, 0], centres[:, 1])
-    return (centres[:, 2] - np.asarray(height)) * np.asarray(normal)[:, 2] - radius
+    depth, _ = terrain.sphere_contact(centres[:, 0], centres[:, 1], centres[:, 2], radius)
+    return -np.asarray(depth)
 
 
 def rest_on_terrain(

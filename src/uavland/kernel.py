@@ -289,6 +289,61 @@ def _terrain(
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _lone_step(ints: NDArray[np.int64], reals: NDArray[np.float64]) -> int:
+    """Offset of the terrain's Step primitive if the terrain is one Step and flats, else -1.
+
+    Such a terrain is a solid whose riser and edge are contact surfaces
+    (:func:`_step_contact`, :meth:`uavland.terrain.Step.sphere_contact`).
+    """
+    found = -1
+    for k in range(ints[H_NPRIM]):
+        o = ints[R_PRIM] + k * PRIM_WIDTH
+        kind = int(reals[o])
+        if kind == T_STEP and found < 0:
+            found = o
+        elif kind != T_FLAT:
+            return -1
+    return found
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _step_contact(
+    depth: float,
+    h: float,
+    x: float,
+    y: float,
+    z: float,
+    radius: float,
+    reals: NDArray[np.float64],
+    o: int,
+) -> tuple[float, float, float, float]:
+    """A sphere against the step solid of primitive ``o``: (depth, nx, ny, nz).
+
+    ``depth`` is the tread's (the height map's rule) and is kept wherever the tread is the
+    nearest feature; the edge line or the riser take over where they are nearer (the rules of
+    :meth:`uavland.terrain.Step.sphere_contact`, whose twin this is).
+    """
+    ux, uy, edge, height = reals[o + 1], reals[o + 2], reals[o + 3], reals[o + 4]
+    s = x * ux + y * uy - edge
+    towards = -1.0 if s >= 0.0 else 1.0  # along u, towards the other tread
+    rise = -height if s >= 0.0 else height  # the other tread above this one
+    a = abs(s)
+    dz = z - h
+    if rise > 0.0:
+        above = dz - rise
+        if above >= 0.0:
+            corner = math.hypot(a, above)
+            if corner < dz and corner > 0.0:
+                horizontal = -towards * a / corner
+                return radius - corner, horizontal * ux, horizontal * uy, above / corner
+        elif dz >= 0.0 and a < dz:
+            return radius - a, -towards * ux, -towards * uy, 0.0
+    elif rise < 0.0 and dz < 0.0 and a < -dz:
+        return radius + a, towards * ux, towards * uy, 0.0
+    return depth, 0.0, 0.0, 1.0
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _locate(axis: NDArray[np.float64], value: float) -> tuple[int, float, float]:
     """Cell index, fraction and derivative factor (1 / width, 0 where clamped) on a grid axis.
 
@@ -954,13 +1009,17 @@ def _footpad_geometry(
     wdel = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc * nc]
     n3 = 3 * nc
     deepest = -1e300
+    step = _lone_step(ints, reals)
     for c in range(nc):
         i = cpt[c]
         o = C_WIDTH * c
-        h, gx, gy = _terrain(ppos[3 * i], ppos[3 * i + 1], ints, reals)
+        x, y, z = ppos[3 * i], ppos[3 * i + 1], ppos[3 * i + 2]
+        h, gx, gy = _terrain(x, y, ints, reals)
         inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
         nx, ny, nz = -gx * inv, -gy * inv, inv
-        depth = rad[c] - (ppos[3 * i + 2] - h) * nz
+        depth = rad[c] - (z - h) * nz
+        if step >= 0:
+            depth, nx, ny, nz = _step_contact(depth, h, x, y, z, rad[c], reals, step)
         if depth > deepest:
             deepest = depth
         vx, vy, vz = pvel[3 * i], pvel[3 * i + 1], pvel[3 * i + 2]

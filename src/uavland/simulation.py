@@ -942,8 +942,8 @@ class Simulation:
         K.kinematics(qm, np.zeros(self.model.nv), self._ints, self._reals, self._work)
         centres = self._ptpos[self._contact_points]
         radius = np.array([f.radius for f in self.vehicle.footpads])
-        h, n = self.terrain.height_and_normal(centres[:, 0], centres[:, 1])
-        return np.asarray(radius - (centres[:, 2] - h) * np.asarray(n)[:, 2])
+        depth, _ = self.terrain.sphere_contact(centres[:, 0], centres[:, 1], centres[:, 2], radius)
+        return np.asarray(depth)
 
     # ------------------------------------------------------------------------ running
     def run(

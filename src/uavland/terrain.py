@@ -136,6 +136,68 @@ def _normal_from_gradient(gradient: FloatArray) -> FloatArray:
     return normals
 
 
+def _leaves(terrain: Terrain) -> list[Terrain]:
+    """The non-compound parts of a terrain, nested compounds flattened (the engine's order)."""
+    if isinstance(terrain, Compound):
+        return [leaf for part in terrain.terrains for leaf in _leaves(part)]
+    return [terrain]
+
+
+def _step_sphere_contact(
+    h: FloatArray,
+    s: FloatArray,
+    step_height: float,
+    ux: float,
+    uy: float,
+    z: ArrayLike,
+    radius: ArrayLike,
+) -> tuple[FloatArray, FloatArray]:
+    """Spheres against a step solid (see :meth:`Step.sphere_contact`); the kernel's twin.
+
+    Args:
+        h: Tread height under each centre [m].
+        s: Signed distance of each centre from the edge [m], positive on the side raised by
+            ``step_height``.
+        step_height: Height of the side s >= 0 above the other [m].
+        ux: x of the unit vector towards the side s >= 0.
+        uy: y of that vector.
+        z: Centres' heights [m].
+        radius: Radii [m].
+    """
+    h, s, z, r = np.broadcast_arrays(
+        np.asarray(h, dtype=np.float64),
+        np.asarray(s, dtype=np.float64),
+        np.asarray(z, dtype=np.float64),
+        np.asarray(radius, dtype=np.float64),
+    )
+    depth = np.asarray(r - (z - h) * 1.0)  # the tread: the height map's rule, n_z = 1
+    normal = _up(depth.shape)
+    # Per centre: the horizontal unit vector w towards the other tread and that tread's rise.
+    towards = np.where(s >= 0.0, -1.0, 1.0)
+    rise = np.where(s >= 0.0, -step_height, step_height)
+    a = np.abs(s)
+    dz = z - h
+    above = dz - rise  # height above the other tread
+    corner_d = np.hypot(a, above)
+    corner = (rise > 0.0) & (above >= 0.0) & (corner_d < dz) & (corner_d > 0.0)
+    riser_out = (rise > 0.0) & (above < 0.0) & (dz >= 0.0) & (a < dz)
+    riser_in = (rise < 0.0) & (dz < 0.0) & (a < -dz)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cx = -towards * a / corner_d
+        cz = above / corner_d
+    depth = np.where(corner, r - corner_d, depth)
+    depth = np.where(riser_out, r - a, depth)
+    depth = np.where(riser_in, r + a, depth)
+    horizontal = np.where(
+        corner, cx, np.where(riser_out, -towards, np.where(riser_in, towards, 0.0))
+    )
+    vertical = np.where(corner, cz, np.where(riser_out | riser_in, 0.0, 1.0))
+    normal[..., 0] = horizontal * ux
+    normal[..., 1] = horizontal * uy
+    normal[..., 2] = vertical
+    return np.asarray(depth), normal
+
+
 def _pair(name: str, value: object, *, positive: bool) -> tuple[float, float]:
     """A pair of finite numbers (one number for both when ``positive``), each > 0 if asked."""
     allowed = "a number > 0 or a pair of them [m]" if positive else "a pair of finite numbers"
@@ -319,6 +381,34 @@ class Terrain(ABC):
         """
         return self.height(x, y), self.normal(x, y)
 
+    def sphere_contact(
+        self, x: ArrayLike, y: ArrayLike, z: ArrayLike, radius: ArrayLike
+    ) -> tuple[FloatArray, FloatArray]:
+        """Penetration depth and contact normal of spheres (footpads) against the ground.
+
+        The engine's contact geometry, one source for every caller. On a height map the
+        sphere of centre (x, y, z) meets the tangent plane of the ground under its centre:
+        depth = radius - (z - h) n_z with the unit normal n there. A :class:`Step` (alone or
+        summed with flat parts) is a solid instead: its riser and edge are contact surfaces
+        too (see :meth:`Step.sphere_contact`).
+
+        Args:
+            x: Centres' world x [m].
+            y: Centres' world y [m].
+            z: Centres' world z [m] (all four arguments broadcast together).
+            radius: Spheres' radii [m].
+
+        Returns:
+            ``(depth, normal)``: the depth [m] (positive inside the ground, negative a
+            clearance) and the unit outward normals, shape (..., 3).
+        """
+        h, n = self.height_and_normal(x, y)
+        depth = (
+            np.asarray(radius, dtype=np.float64)
+            - (np.asarray(z, dtype=np.float64) - h) * (n[..., 2])
+        )
+        return np.asarray(depth), n
+
     @abstractmethod
     def describe(self) -> str:
         """Return a short human-readable description, with units."""
@@ -399,9 +489,9 @@ class Step(Terrain):
     * on the edge itself (s == 0) the height is the raised side's, ``base_height +
       step_height`` (also when ``step_height`` is negative, then the "raised" side is the low
       one);
-    * the gradient is zero everywhere and the normal is +z on both treads and on the edge. The
-      riser is a discontinuity of the height map, not a contact surface: a footpad that crosses
-      the edge sees the height jump by ``step_height``.
+    * the gradient is zero everywhere and the normal is +z on both treads and on the edge: as a
+      height map the riser is a discontinuity. For the contacts the step is a solid whose riser
+      and edge are surfaces (:meth:`sphere_contact`).
 
     For the multiples of 90 degrees u is exact (no cos(90 deg) = 6e-17 residue), so the default
     edge is exactly the line y = edge.
@@ -470,6 +560,39 @@ class Step(Terrain):
         """Height [m] and unit normal (+z) under the points (x, y)."""
         heights = self.height(x, y)
         return heights, _up(heights.shape)
+
+    def sphere_contact(
+        self, x: ArrayLike, y: ArrayLike, z: ArrayLike, radius: ArrayLike
+    ) -> tuple[FloatArray, FloatArray]:
+        """Depth [m] and unit normal of spheres against the step as a solid.
+
+        The treads, the riser and the edge line are all surfaces, so a footpad that slides or
+        swings into the riser is pushed back by it instead of finding the ground 0.05 m higher
+        from one step to the next. The sphere meets the feature of the solid nearest to its
+        centre (one contact per sphere):
+
+        * on the tread side of a raised neighbour (a rise R > 0 ahead at the horizontal distance
+          a from the centre, dz = z - h above this tread): the edge line if the centre is above
+          the neighbour's tread and hypot(a, dz - R) < dz (normal from the edge to the centre);
+          the riser if the centre is below that tread and a < dz (horizontal normal, away from
+          the riser); the tread otherwise;
+        * on a tread whose neighbour is lower, a centre below the tread (dz < 0, inside the
+          solid) leaves through the riser if a < -dz (horizontal normal towards the lower side),
+          through the tread otherwise.
+
+        Wherever the tread is the nearest feature the result is the height map's
+        (:meth:`Terrain.sphere_contact`), bit for bit. One contact per sphere: in the concave
+        corner at the foot of the riser the nearer of the two faces carries the contact.
+        """
+        return _step_sphere_contact(
+            self.height(x, y),
+            self.signed_distance(x, y),
+            self.step_height,
+            self._ux,
+            self._uy,
+            z,
+            radius,
+        )
 
     def describe(self) -> str:
         """Return a short description of the step, its edge and its direction."""
@@ -732,6 +855,29 @@ class Compound(Terrain):
         normals = np.empty((*heights.shape, 3))
         normals[...] = self._normal
         return heights, normals
+
+    def sphere_contact(
+        self, x: ArrayLike, y: ArrayLike, z: ArrayLike, radius: ArrayLike
+    ) -> tuple[FloatArray, FloatArray]:
+        """Depth [m] and unit normal of spheres against the sum.
+
+        A step's solid if the parts are one :class:`Step` and flat parts
+        (:meth:`Step.sphere_contact`), else the height map's.
+        """
+        parts = _leaves(self)
+        steps = [p for p in parts if isinstance(p, Step)]
+        if len(steps) == 1 and all(isinstance(p, (Step, Flat)) for p in parts):
+            step = steps[0]
+            return _step_sphere_contact(
+                self.height(x, y),
+                step.signed_distance(x, y),
+                step.step_height,
+                step.direction[0],
+                step.direction[1],
+                z,
+                radius,
+            )
+        return Terrain.sphere_contact(self, x, y, z, radius)
 
     def _constant_gradient(self) -> tuple[float, float] | None:
         return self._gradient

@@ -39,7 +39,7 @@ from uavland.errors import (
 from uavland.gear import adapt, rest_on_terrain
 from uavland.physics import Physics
 from uavland.simulation import Simulation
-from uavland.terrain import Flat, Slope, Terrain
+from uavland.terrain import Flat, Slope, Step, Terrain
 from uavland.trajectory import Trajectory
 from uavland.vehicle.model import Footpad, Vehicle
 
@@ -347,6 +347,76 @@ def test_sliding_distance_with_stribeck_hump(ball: Vehicle) -> None:
     shortest = speed**2 / (2 * STRIBECK.mu_s * G)
     longest = speed**2 / (2 * STRIBECK.mu_m * G)
     assert shortest * (1 - SLIDING_REL_TOL) < distance < longest * (1 + SLIDING_REL_TOL)
+
+
+# ---------------------------------------------------------------------------- step solid
+# A step's riser and edge are contact surfaces (Terrain.sphere_contact). Frictionless and
+# undamped, gravity off: a sphere thrown horizontally at the riser is the Hertz impact turned
+# on its side (same closed forms, same 1e-3); one dropped on the edge line leaves with its
+# energy (the edge pushes along the line through the centre, so no spin) and away from the
+# raised side, and never reaches the lower tread.
+STEP_SOLID_SPEED = 1.5  # [m/s]
+
+
+def _step_solid_sim(vehicle: Vehicle, step: Step, dt: float = DEFAULT_DT) -> Simulation:
+    physics = Physics(
+        gravity=0.0,
+        contact=ContactParams(stiffness=2.0e7, damping=0.0),
+        friction=FrictionParams(mu_s=0.0, mu_m=0.0),
+    )
+    return _quiet_sim(vehicle, step, physics, dt)
+
+
+@pytest.mark.parametrize("phase", TOUCHDOWN_PHASES)
+def test_a_sphere_thrown_at_a_riser_is_a_hertz_impact(phase: float) -> None:
+    vehicle = _sphere(1.0)
+    gap = (1.0 + phase) * STEP_SOLID_SPEED * DEFAULT_DT
+    step = Step(step_height=0.1, edge=BALL_RADIUS + gap)  # rises at +y, above the centre
+    sim = _step_solid_sim(vehicle, step)
+    z0 = BALL_RADIUS + 0.01  # 1 cm above the lower tread, 4 cm below the upper one
+    q, v = _ball_state(z0, (0.0, STEP_SOLID_SPEED, 0.0, 0.0, 0.0, 0.0))
+    traj = sim.run((q, v), 0.012, log_rate=1.0 / DEFAULT_DT)
+    ref = hertz_impact(1.0, STEP_SOLID_SPEED, 2.0e7)
+    assert traj.penetration[:, 0].max() == pytest.approx(ref["peak_penetration"], rel=HERTZ_REL_TOL)
+    assert traj.peak_normal_force[0] == pytest.approx(ref["peak_force"], rel=HERTZ_REL_TOL)
+    vel = traj.base_linear_velocity[-1]
+    assert vel[1] / STEP_SOLID_SPEED == pytest.approx(-1.0, abs=HERTZ_REL_TOL)
+    assert vel[0] == 0.0 and vel[2] == 0.0  # the riser's normal is horizontal
+    assert np.all(traj.q[:, 2] == z0)
+
+
+# The edge's normal turns with the sphere during the contact while a step holds it fixed: the
+# energy error is first order in dt (measured: 0.015 % to 0.19 % at the default step, halving
+# with dt), so the energy is checked to 0.5 % and the order of its error in ORDER_RANGE.
+EDGE_ENERGY_REL_TOL = 5e-3
+
+
+def _edge_bounce(offset: float, dt: float) -> Trajectory:
+    step = Step(step_height=0.05)  # edge y = 0, rising at +y
+    sim = _step_solid_sim(_sphere(1.0), step, dt)
+    a = offset * BALL_RADIUS
+    gap = 1.4 * STEP_SOLID_SPEED * DEFAULT_DT
+    z0 = step.step_height + math.sqrt((BALL_RADIUS + gap) ** 2 - a * a)
+    q, v = _ball_state(z0, (0.0, 0.0, -STEP_SOLID_SPEED, 0.0, 0.0, 0.0))
+    q[1] = -a
+    return sim.run((q, v), 0.012)
+
+
+@pytest.mark.parametrize("offset", [0.2, 0.6, 0.9])  # of the radius, on the lower side
+def test_a_sphere_dropped_on_a_step_edge_bounces_off_it(offset: float) -> None:
+    losses = []
+    for dt in (DEFAULT_DT, DEFAULT_DT / 2):
+        traj = _edge_bounce(offset, dt)
+        assert traj.penetration[:, 0].max() > 0.0  # it did touch
+        vel = traj.base_linear_velocity[-1]
+        energy = float(vel @ vel) / STEP_SOLID_SPEED**2
+        assert energy == pytest.approx(1.0, rel=EDGE_ENERGY_REL_TOL)
+        losses.append(1.0 - energy)
+        assert vel[1] < 0.0  # away from the raised side
+        assert np.all(traj.v[:, 3:] == 0.0)  # no spin
+        assert traj.q[:, 2].min() > BALL_RADIUS  # never near the lower tread
+    if offset > 0.5:  # a glancing touch (0.2 r) loses 0.015 % only: round-off blurs its order
+        assert ORDER_RANGE[0] <= math.log2(losses[0] / losses[1]) <= ORDER_RANGE[1]
 
 
 # ---------------------------------------------------------------------------- incline

@@ -114,6 +114,26 @@ def test_a_gentle_landing_settles_with_the_bonus() -> None:
     assert total == pytest.approx(expected, rel=1e-2, abs=1e-6)
 
 
+# Seeds whose draw is a step terrain (0.065, 0.078 and 0.062 m high) and whose random servo
+# targets swing a footpad into the riser: with the riser a contact surface they land (before,
+# the footpad found the ground 6 to 8 cm higher from one step to the next and diverged).
+RISER_SEEDS = [2, 4, 7]
+
+
+@pytest.mark.parametrize("seed", RISER_SEEDS)
+def test_random_servo_targets_on_a_step_do_not_diverge(seed: int) -> None:
+    env = LandingEnv()
+    env.reset(seed=seed)
+    assert env._setting["terrain"] == "step"
+    rng = np.random.default_rng(seed)
+    info: dict = {}
+    for _ in range(env.n_steps_limit):
+        _, _, terminated, truncated, info = env.step(rng.uniform(-1.0, 1.0, env.n_servos))
+        if terminated or truncated:
+            break
+    assert info["outcome"] != "diverged"
+
+
 def test_the_time_limit_truncates() -> None:
     env = LandingEnv(time_limit=0.05, terrains=("flat",), vy_range=(1.0, 1.0))
     env.reset(seed=1)

@@ -347,3 +347,53 @@ def test_the_kernels_terrain_is_terrain_py(paper_vehicle: Vehicle, index: int) -
         np.testing.assert_allclose(
             (gx, gy), expected_g[k], rtol=0, atol=1e-13, err_msg=f"at ({xs[k]}, {ys[k]})"
         )
+
+
+# A step is a solid: the kernel's sphere contact is terrain.py's, bit for bit (the same
+# arithmetic), at points spread around the edge, the riser and the treads, for a step up, a
+# drop and a step summed with a flat part (round-off of the two evaluations: 1e-15).
+STEP_CONTACT_TOL = 1e-15
+STEP_SOLIDS = [
+    pytest.param(Step(step_height=0.05, edge=0.1, direction_deg=30.0), id="up"),
+    pytest.param(Step(step_height=-0.07, edge=-0.2, direction_deg=90.0), id="drop"),
+    pytest.param(Compound(Flat(base_height=0.02), Step(step_height=0.04)), id="with-flat"),
+]
+
+
+@pytest.mark.parametrize("terrain", STEP_SOLIDS)
+def test_the_kernels_step_contact_is_terrain_py(paper_vehicle: Vehicle, terrain: Terrain) -> None:
+    sim = Simulation(paper_vehicle, terrain, Physics(), warn_stable_step=False)
+    step = terrain if isinstance(terrain, Step) else terrain.terrains[1]
+    assert isinstance(step, Step)
+    offset = K._lone_step(sim._ints, sim._reals)
+    assert offset >= 0
+    ux, uy = step.direction
+    r = rng(31)
+    n = 2000
+    s = r.uniform(-0.12, 0.12, n)  # from the edge [m]
+    along = r.uniform(-1.0, 1.0, n)  # along the edge [m]
+    x = (step.edge + s) * ux - along * uy
+    y = (step.edge + s) * uy + along * ux
+    low = float(np.min(terrain.height(np.array([x.min(), x.max()]), np.array([y.min(), y.max()]))))
+    z = low + r.uniform(-0.05, 0.2, n)
+    radius = 0.03
+    depth, normal = terrain.sphere_contact(x, y, z, radius)
+    kinds = set()
+    for k in range(n):
+        h, _, _ = K._terrain(float(x[k]), float(y[k]), sim._ints, sim._reals)
+        tread = radius - (float(z[k]) - h) * 1.0
+        got = K._step_contact(
+            tread, h, float(x[k]), float(y[k]), float(z[k]), radius, sim._reals, offset
+        )
+        assert got[0] == pytest.approx(float(depth[k]), abs=STEP_CONTACT_TOL), k
+        np.testing.assert_allclose(got[1:], normal[k], rtol=0, atol=STEP_CONTACT_TOL)
+        assert abs(float(np.linalg.norm(normal[k])) - 1.0) < 1e-12
+        kinds.add("tread" if normal[k][2] == 1.0 else ("riser" if normal[k][2] == 0.0 else "edge"))
+    assert kinds == {"tread", "riser", "edge"}  # every feature was exercised
+
+
+def test_a_slope_is_no_step_solid(paper_vehicle: Vehicle) -> None:
+    """Only one Step with flat parts is a solid; a step on a slope keeps the height map."""
+    for terrain in (Compound(Slope(angle_deg=5.0), Step(step_height=0.05)), Flat()):
+        sim = Simulation(paper_vehicle, terrain, Physics(), warn_stable_step=False)
+        assert K._lone_step(sim._ints, sim._reals) == -1
