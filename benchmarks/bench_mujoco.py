@@ -1,8 +1,8 @@
 #!/usr/bin/env python
 """An independent engine: the paper's drop on flat ground, uavland against MuJoCo.
 
-Run: ``python benchmarks/bench_mujoco.py [--dt 1e-4] [--duration 2.0] [--json]`` (needs the
-``bench`` extra, ``pip install -e ".[bench]"``, for MuJoCo).
+Run: ``python benchmarks/bench_mujoco.py [--dt 1e-4] [--duration 2.0] [--mu MU] [--json]``
+(needs the ``bench`` extra, ``pip install -e ".[bench]"``, for MuJoCo).
 
 The same vehicle in both engines: MuJoCo's conversion of uavland's URDF with a free joint,
 footpad spheres against a ground plane, position servos with joint damping on the twelve
@@ -19,19 +19,23 @@ the static depth, K sqrt(delta_s), which gives both engines the same resting pen
 damping is D. MuJoCo's reference acceleration is per unit of the constraint's effective mass,
 so both are divided by the footpad's normal effective mass at rest, 1 / g_n (uavland's
 Delassus matrix). Friction: MuJoCo's pyramidal cone at mu_s (no Stribeck drop, no pad
-compliance).
+compliance). ``--mu`` sets the friction coefficient of both engines (uavland's mu_m keeps the
+paper's ratio mu_m / mu_s); ``--mu 0`` is frictionless (MuJoCo's ``condim = 1``), the
+comparison of the normal laws alone.
 
 Reported for both: the touchdown time (first contact), the settled base height (the mean over
 the last 0.2 s), the rebound speed (the largest upward base speed after touchdown), the
 settling time (the last time the base's vertical speed exceeds 5 mm/s) and the peak total
 vertical contact force (the largest sum over the footpads of the force a step applied; for
-uavland also the law's supremum), with the relative difference; the differences above 10 %
-are explained in benchmarks/README.md.
+uavland also the law's supremum, the converged figure: the applied force is a step's mean of
+a spike a fraction of a millisecond long, so it depends on dt in both engines), with the
+relative difference; the differences above 10 % are explained in benchmarks/README.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -74,10 +78,26 @@ def drop_figures(
     }
 
 
-def uavland_drop(dt: float, duration: float) -> dict[str, Any]:
+def physics_with_mu(mu: float | None) -> ul.Physics:
+    """``Physics.paper()``, with mu_s = mu and mu_m at the paper's ratio (None: as it is)."""
+    ph = ul.Physics.paper()
+    if mu is None:
+        return ph
+    ratio = ph.friction.mu_m / ph.friction.mu_s
+    friction = dataclasses.replace(ph.friction, mu_s=mu, mu_m=mu * ratio)
+    return dataclasses.replace(ph, friction=friction)
+
+
+def uavland_drop(dt: float, duration: float, mu: float | None = None) -> dict[str, Any]:
     """The drop in uavland: the five figures, and the contact numbers MuJoCo is set from."""
     result = ul.drop_test(
-        None, ul.Flat(), vz=TOUCHDOWN_SPEED, duration=duration, dt=dt, log_rate=1.0 / dt
+        None,
+        ul.Flat(),
+        vz=TOUCHDOWN_SPEED,
+        duration=duration,
+        dt=dt,
+        log_rate=1.0 / dt,
+        physics=physics_with_mu(mu),
     )
     tr = result.trajectory
     fn_applied = tr.contact[:, :, K.C_FNAPP] * tr.contact[:, :, K.C_NZ]
@@ -94,10 +114,10 @@ def uavland_drop(dt: float, duration: float) -> dict[str, Any]:
     }
 
 
-def mujoco_drop(dt: float, duration: float) -> dict[str, Any]:
-    """The drop in MuJoCo with the contact set from uavland's K and D."""
+def mujoco_drop(dt: float, duration: float, mu: float | None = None) -> dict[str, Any]:
+    """The drop in MuJoCo with the contact set from uavland's K and D (and mu, see above)."""
     vehicle, adaptation, _, q0 = build_uavland(dt)
-    ph = ul.Physics.paper()
+    ph = physics_with_mu(mu)
     sim_paper = ul.Simulation(
         vehicle, ul.Flat(), ph, dt=dt, targets=adaptation.motor_targets(vehicle)
     )
@@ -118,6 +138,10 @@ def mujoco_drop(dt: float, duration: float) -> dict[str, Any]:
         if name == "ground" or name.endswith("_sphere"):
             geom.set("solref", f"{-k_ref!r} {-b_ref!r}")
             geom.set("solimp", f"{IMPEDANCE} {IMPEDANCE} 0.001")
+            if ph.friction.mu_s == 0.0:
+                geom.set("condim", "1")  # frictionless: the normal constraint alone
+            else:
+                geom.set("friction", f"{ph.friction.mu_s!r} 0.005 0.0001")
             collide += 1
         else:  # the URDF's own collision shapes: only the footpad spheres touch the ground
             geom.set("contype", "0")
@@ -179,6 +203,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument("--dt", type=float, default=1e-4)
     ap.add_argument("--duration", type=float, default=2.0)
+    ap.add_argument(
+        "--mu", type=float, default=None, help="friction coefficient of both (0: frictionless)"
+    )
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if mujoco is None:
@@ -187,14 +214,17 @@ def main(argv: list[str] | None = None) -> int:
     machine, vers = machine_info(), versions()
     lines = [f"uavland against MuJoCo ({now_iso()}): the drop on flat ground at 1.5 m/s"]
     lines += header_lines(machine, vers)
-    u = uavland_drop(args.dt, args.duration)
-    m = mujoco_drop(args.dt, args.duration)
+    if args.mu is not None and not (math.isfinite(args.mu) and args.mu >= 0.0):
+        ap.error(f"--mu must be >= 0, got {args.mu}")
+    u = uavland_drop(args.dt, args.duration, args.mu)
+    m = mujoco_drop(args.dt, args.duration, args.mu)
     c = m["contact"]
     lines.append(
         f"MuJoCo contact: solref ({c['solref'][0]:.4g}, {c['solref'][1]:.4g}) from the secant "
         f"{c['k_secant_n_per_m']:.4g} N/m at the static depth {1e3 * c['static_depth_m']:.3f} mm "
         f"and D, per the footpad's effective mass 1/{c['g_n_per_kg']:.3f} kg; solimp d = "
-        f"{IMPEDANCE}"
+        f"{IMPEDANCE}; friction mu_s = {physics_with_mu(args.mu).friction.mu_s:g}"
+        + (" (frictionless: condim 1)" if args.mu == 0.0 else "")
     )
     lines += ["", f"{'figure':<42}{'uavland':>12}{'MuJoCo':>12}{'difference':>12}"]
     rows = {}
@@ -212,6 +242,7 @@ def main(argv: list[str] | None = None) -> int:
                 "date": now_iso(),
                 "dt_s": args.dt,
                 "duration_s": args.duration,
+                "mu_s": physics_with_mu(args.mu).friction.mu_s,
                 "machine": machine,
                 "versions": vers,
                 "uavland": u,
