@@ -21,7 +21,8 @@ so both are divided by the footpad's normal effective mass at rest, 1 / g_n (uav
 Delassus matrix). Friction: MuJoCo's pyramidal cone at mu_s (no Stribeck drop, no pad
 compliance). ``--mu`` sets the friction coefficient of both engines (uavland's mu_m keeps the
 paper's ratio mu_m / mu_s); ``--mu 0`` is frictionless (MuJoCo's ``condim = 1``), the
-comparison of the normal laws alone.
+comparison of the normal laws alone. ``--gripped`` divides by the footpad's normal effective
+mass with its tangential motion held (the Schur complement of the Delassus matrix) instead.
 
 Reported for both: the touchdown time (first contact), the settled base height (the mean over
 the last 0.2 s), the rebound speed (the largest upward base speed after touchdown), the
@@ -101,21 +102,31 @@ def uavland_drop(dt: float, duration: float, mu: float | None = None) -> dict[st
     )
     tr = result.trajectory
     fn_applied = tr.contact[:, :, K.C_FNAPP] * tr.contact[:, :, K.C_NZ]
+    figures = drop_figures(
+        tr.time,
+        tr.base_position[:, 2],
+        tr.base_linear_velocity[:, 2],
+        float(np.nanmin(tr.touchdown_times)),
+        fn_applied.sum(axis=1),
+    )
+    # The peak compared is the law's supremum (converged); the applied one is dt-dependent.
+    applied = figures.pop("peak_total_vertical_force_n")
     return {
-        **drop_figures(
-            tr.time,
-            tr.base_position[:, 2],
-            tr.base_linear_velocity[:, 2],
-            float(np.nanmin(tr.touchdown_times)),
-            fn_applied.sum(axis=1),
-        ),
-        "peak_total_law_n": float(np.sum(tr.peak_normal_force)),
+        **figures,
+        "peak_total_vertical_force_n": float(np.sum(tr.peak_normal_force)),
+        "peak_total_applied_n": applied,
         "wall_time_s": float(tr.meta["wall_time_s"]),
     }
 
 
-def mujoco_drop(dt: float, duration: float, mu: float | None = None) -> dict[str, Any]:
-    """The drop in MuJoCo with the contact set from uavland's K and D (and mu, see above)."""
+def mujoco_drop(
+    dt: float, duration: float, mu: float | None = None, gripped: bool = False
+) -> dict[str, Any]:
+    """The drop in MuJoCo with the contact set from uavland's K and D (and mu, see above).
+
+    ``gripped``: per unit of the footpad's normal effective mass with its tangential motion
+    held (the Schur complement of uavland's Delassus matrix) instead of the free one.
+    """
     vehicle, adaptation, _, q0 = build_uavland(dt)
     ph = physics_with_mu(mu)
     sim_paper = ul.Simulation(
@@ -125,6 +136,15 @@ def mujoco_drop(dt: float, duration: float, mu: float | None = None) -> dict[str
     K.kinematics(q0, np.zeros(vehicle.nv), sim_paper._ints, sim_paper._reals, sim_paper._work)
     sim_paper.refresh_effective_masses(q0)
     g_n = float(sim_paper._ginv[2, 2])
+    if gripped:  # the normal inverse mass with every footpad's tangential motion held
+        w = np.asarray(sim_paper._ginv)
+        normal = [3 * c + 2 for c in range(vehicle.n_footpads)]
+        tangent = [k for k in range(w.shape[0]) if k not in normal]
+        w_nt = w[np.ix_(normal, tangent)]
+        schur = w[np.ix_(normal, normal)] - w_nt @ np.linalg.solve(
+            w[np.ix_(tangent, tangent)], w_nt.T
+        )
+        g_n = float(schur[0, 0])
     n = vehicle.n_footpads
     weight = vehicle.total_mass * ph.gravity
     static = (weight / (n * ph.contact.stiffness)) ** (2.0 / 3.0)
@@ -186,6 +206,7 @@ def mujoco_drop(dt: float, duration: float, mu: float | None = None) -> dict[str
             "k_secant_n_per_m": k_lin,
             "solref": [-k_ref, -b_ref],
             "solimp": [IMPEDANCE, IMPEDANCE, 0.001],
+            "gripped": gripped,
         },
     }
 
@@ -195,7 +216,7 @@ FIGURES = [
     ("settled_height_m", "settled base height [m]"),
     ("rebound_speed_mps", "rebound speed [m/s]"),
     ("settling_time_s", "settling time [s]"),
-    ("peak_total_vertical_force_n", "peak total vertical force, applied [N]"),
+    ("peak_total_vertical_force_n", "peak total vertical force [N]"),
 ]
 
 
@@ -205,6 +226,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=2.0)
     ap.add_argument(
         "--mu", type=float, default=None, help="friction coefficient of both (0: frictionless)"
+    )
+    ap.add_argument(
+        "--gripped",
+        action="store_true",
+        help="set MuJoCo's solref per the normal effective mass with the footpads gripping",
     )
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
@@ -217,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.mu is not None and not (math.isfinite(args.mu) and args.mu >= 0.0):
         ap.error(f"--mu must be >= 0, got {args.mu}")
     u = uavland_drop(args.dt, args.duration, args.mu)
-    m = mujoco_drop(args.dt, args.duration, args.mu)
+    m = mujoco_drop(args.dt, args.duration, args.mu, args.gripped)
     c = m["contact"]
     lines.append(
         f"MuJoCo contact: solref ({c['solref'][0]:.4g}, {c['solref'][1]:.4g}) from the secant "
@@ -233,7 +259,10 @@ def main(argv: list[str] | None = None) -> int:
         rel = (b - a) / abs(a) if a else math.nan
         rows[key] = {"uavland": a, "mujoco": b, "relative_difference": rel}
         lines.append(f"{label:<42}{a:>12.5g}{b:>12.5g}{100 * rel:>+11.1f}%")
-    lines.append(f"{'(uavland: the laws supremum, summed)':<42}{u['peak_total_law_n']:>12.5g}")
+    lines.append(
+        f"(uavland's peak: the law's supremum, summed; the force it applied, a step's mean, is "
+        f"{u['peak_total_applied_n']:.5g} N and depends on dt)"
+    )
     print("\n".join(lines), flush=True)
     if args.json:
         print_json(
