@@ -24,26 +24,21 @@ speed along +Y_b (uavland's +y, towards the rising side of a slope).
 
 from __future__ import annotations
 
-import math
 import time as _time
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from uavland.constants import STANDARD_GRAVITY
 from uavland.errors import ParameterError
-from uavland.gear import adapt, rest_on_terrain
+from uavland.landing import G, OverturnProbe, Start, terrain_for, touchdown_state
 from uavland.physics import Physics
-from uavland.simulation import DEFAULT_DT, Controller, Simulation, State
+from uavland.simulation import DEFAULT_DT, Controller, Simulation
 from uavland.stability import StabilityHistory, stability_history
 from uavland.terrain import Terrain
 from uavland.trajectory import Trajectory
 from uavland.vehicle.model import Vehicle
-
-Start = Literal["drop", "touchdown"]
-GearName = Literal["adaptive", "conventional"]
+from uavland.vehicle.params import GearName, check_gear
 
 #: The roll has settled once it stays within this of its final value [deg]: a tenth of the
 #: paper's smallest reported steady-roll difference between its two tools (0.01 deg is below
@@ -51,8 +46,6 @@ GearName = Literal["adaptive", "conventional"]
 ROLL_SETTLE_BAND_DEG = 0.5
 #: Steady values are averaged over the last part of the run [s].
 STEADY_WINDOW_S = 0.2
-#: Gravity used for the drop height and time [m/s^2] when the physics does not say.
-G = STANDARD_GRAVITY
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,8 +70,7 @@ class LandingResult:
 
 
 def _vehicle_for(vehicle: Vehicle | None, gear: GearName) -> Vehicle:
-    if gear not in ("adaptive", "conventional"):
-        raise ParameterError("gear", f"must be 'adaptive' or 'conventional', got {gear!r}")
+    check_gear(gear)
     if vehicle is None:
         return Vehicle.paper(gear=gear)
     if gear == "conventional" and vehicle.gear == "adaptive":
@@ -90,52 +82,6 @@ def _vehicle_for(vehicle: Vehicle | None, gear: GearName) -> Vehicle:
             "gear", "'adaptive' was asked for a conventional vehicle; pass Vehicle.paper()"
         )
     return vehicle
-
-
-def touchdown_state(
-    vehicle: Vehicle,
-    terrain: Terrain,
-    *,
-    vz: float = 1.5,
-    vy: float = 0.0,
-    start: Start = "drop",
-    touchdown_xy: tuple[float, float] = (0.0, 0.0),
-    gravity: float = G,
-) -> tuple[State, NDArray[np.float64] | None]:
-    """Initial state of a landing and the motor targets (None for a gear without motors).
-
-    Args:
-        vehicle: Any vehicle; the adaptive one is adapted to the terrain at the touchdown point.
-        terrain: The terrain.
-        vz: Descent speed at touchdown [m/s] (the paper's V_Z, positive down), >= 0.
-        vy: Horizontal speed along +y [m/s] (the paper's V_Y).
-        start: ``"drop"`` (free fall from h = vz^2 / (2 g)) or ``"touchdown"``.
-        touchdown_xy: World (x, y) of the body origin at touchdown [m].
-        gravity: g [m/s^2], for the drop height and time.
-    """
-    if not (math.isfinite(vz) and vz >= 0.0):
-        raise ParameterError("vz", f"must be a descent speed >= 0 [m/s], got {vz!r}")
-    if not math.isfinite(vy):
-        raise ParameterError("vy", f"must be finite [m/s], got {vy!r}")
-    if start not in ("drop", "touchdown"):
-        raise ParameterError("start", f"must be 'drop' or 'touchdown', got {start!r}")
-    targets = None
-    if vehicle.legs and vehicle.params is not None:
-        adaptation = adapt(vehicle, terrain, touchdown_xy)
-        q = adaptation.configuration(vehicle)
-        targets = adaptation.motor_targets(vehicle)
-    else:
-        q = rest_on_terrain(vehicle, terrain, touchdown_xy)
-    v = np.zeros(vehicle.nv)
-    # The base is level, so its local frame is the world's: v[0:3] is the world velocity.
-    v[1] = vy
-    if start == "touchdown":
-        v[2] = -vz
-    else:
-        fall = vz / gravity if gravity > 0.0 else 0.0
-        q[1] -= vy * fall
-        q[2] += 0.5 * gravity * fall * fall
-    return State(0.0, q, v), targets
 
 
 def landing_metrics(
@@ -247,7 +193,7 @@ def land(
     sim = Simulation(v, terrain, physics, dt=dt, targets=targets)
     stops = []
     if stop_on_overturn:
-        stops.append(_overturn_stop(sim))
+        stops.append(OverturnProbe.of(sim))
     wall = _time.perf_counter()
     traj = sim.run(
         state,
@@ -277,25 +223,6 @@ def land(
         metrics=landing_metrics(traj, history, wall),
         settings=settings,
     )
-
-
-def _overturn_stop(sim: Simulation) -> Any:
-    """A stop condition that fires once the stability distance is negative."""
-    import pinocchio as pin
-
-    from uavland.stability import stability_distance_fast
-
-    data = sim.model.createData()
-    frames = [sim.model.getFrameId(f.name) for f in sim.vehicle.footpads]
-    feet = np.empty((len(frames), 2))
-
-    def overturned(t: float, q: NDArray[np.float64], v: NDArray[np.float64]) -> bool:
-        com = pin.centerOfMass(sim.model, data, q, False)  # also places the joints
-        for i, f in enumerate(frames):
-            feet[i] = pin.updateFramePlacement(sim.model, data, f).translation[:2]
-        return bool(stability_distance_fast(feet, float(com[0]), float(com[1])) < 0.0)
-
-    return overturned
 
 
 def drop_test(
@@ -334,14 +261,23 @@ def landing_case(
     **kwargs: Any,
 ) -> LandingResult:
     """A landing on a slope with a horizontal speed (section 4.2), from touchdown by default."""
-    from uavland.terrain import Flat, Slope
-
-    terrain = Flat() if slope_deg == 0.0 else Slope(angle_deg=slope_deg)
-    return land(vehicle, terrain, vz=vz, vy=vy, gear=gear, duration=duration, start=start, **kwargs)
+    return land(
+        vehicle,
+        terrain_for(slope_deg),
+        vz=vz,
+        vy=vy,
+        gear=gear,
+        duration=duration,
+        start=start,
+        **kwargs,
+    )
 
 
 __all__ = [
+    "G",
     "PAPER_LANDING_CASES",
+    "GearName",
+    "Start",
     "LandingResult",
     "drop_test",
     "land",

@@ -41,7 +41,7 @@ from uavland.sweep.executors import (
 )
 from uavland.sweep.grid import apply_parameters
 from uavland.sweep.tasks import physics_dict, physics_from_dict
-from uavland.vehicle.params import VehicleParams
+from uavland.vehicle.params import VehicleParams, check_gear
 
 #: Parameter groups of :class:`Physics` that a variation may name.
 PHYSICS_GROUPS = ("contact", "friction", "absorber", "servo")
@@ -270,8 +270,7 @@ def boundary_sensitivity(
     """
     if sign not in (1, -1):
         raise ParameterError("sign", f"must be +1 or -1, got {sign!r}")
-    if gear not in ("adaptive", "conventional"):
-        raise ParameterError("gear", f"must be 'adaptive' or 'conventional', got {gear!r}")
+    check_gear(gear)
     for name, value, low in (("vy_max", vy_max, 0.0), ("resolution", resolution, 0.0)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > low):
             raise ParameterError(name, f"must be > 0 [m/s], got {value!r}")

@@ -150,7 +150,7 @@ def test_a_sweep_with_errored_tasks_exits_1_with_a_count(
         raise RuntimeError("a fault of the landing code")
 
     monkeypatch.setattr(landing_mod, "simulate_landing", broken)
-    monkeypatch.setattr("uavland.sweep.tasks.simulate_landing", broken)
+    monkeypatch.setattr("uavland.sweep.tasks.classify", broken)
     argv = ["boundary", "--slopes", "0", "--vy-range", "0:0.5", "--resolution", "0.25"]
     code, _, err = _status([*argv, "--scan", "0.25", "--executor", "inline", "--quiet"], capsys)
     assert code == EXIT_FAILED

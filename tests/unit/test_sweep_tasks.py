@@ -183,3 +183,84 @@ def test_physics_from_dict_refuses_unknown_fields() -> None:
     with pytest.raises(ParameterError, match="unknown field"):
         Physics.from_dict({"friction": {"mu_q": 1.0}})
     assert Physics.from_dict({"gravity": 3.7}) == Physics(gravity=3.7)
+
+
+# Content keys of landings computed on commit 423b5eb, before the landing classifier moved to
+# uavland.landing and LandingTask could be built from a LandingSpec: a results store written
+# then must be reused as it is, so these must never change for the same uavland version and
+# engine revision (bump them only with ENGINE_REVISION or the version).
+PINNED_KEYS_423B5EB = {
+    "paper_flat_0": "503db47aabd9f260cbca244559299a30595a4271ac269a5f3cb78c85d43c2746",
+    "conventional_10deg": "266a52a8eacd4aa6fb7c9ac47e88e303a89b58d8794e3dc4988af1d480868431",
+    "mu2_14deg_uncertified": "46ed0b222ade88d738f236193ecf58e088d7d9a24c816f17af3c284aad472798",
+}
+PINNED_FAMILY_423B5EB = "fbce96f6719bba8f3605cb01c332c7d2c7f24409fbea5fc6128b793c9075fdf8"
+
+
+def _pinned_specs() -> dict[str, tuple[object, float, float]]:
+    from uavland.calibration import with_friction
+    from uavland.landing import LandingSpec
+
+    return {
+        "paper_flat_0": (LandingSpec(), 0.0, 0.0),
+        "conventional_10deg": (LandingSpec(vz=1.2, gear="conventional"), 10.0, -1.25),
+        "mu2_14deg_uncertified": (
+            LandingSpec(
+                physics=with_friction(Physics.paper(), 2.0),
+                duration=1.5,
+                dt=5e-4,
+                certify=False,
+            ),
+            14.0,
+            3.056,
+        ),
+    }
+
+
+def test_content_keys_are_those_of_commit_423b5eb() -> None:
+    from uavland import __version__
+    from uavland.calibration import with_friction
+    from uavland.constants import ENGINE_REVISION
+
+    created = {
+        "paper_flat_0": LandingTask.create(0.0, 0.0),
+        "conventional_10deg": LandingTask.create(10.0, -1.25, vz=1.2, gear="conventional"),
+        "mu2_14deg_uncertified": LandingTask.create(
+            14.0,
+            3.056,
+            physics=with_friction(Physics.paper(), 2.0),
+            duration=1.5,
+            dt=5e-4,
+            certify=False,
+        ),
+    }
+    if __version__ != "0.1.0" or ENGINE_REVISION != 2:  # pragma: no cover - a new key space
+        pytest.skip("the pinned keys belong to another uavland version or engine revision")
+    for name, (spec, slope, vy) in _pinned_specs().items():
+        from_spec = LandingTask.from_spec(spec, slope, vy)  # type: ignore[arg-type]
+        assert created[name].key == PINNED_KEYS_423B5EB[name], name
+        assert from_spec.key == PINNED_KEYS_423B5EB[name], name
+        assert from_spec == created[name]
+        # and back: the task's spec is the spec it was built from
+        assert from_spec.spec.gear == spec.gear and from_spec.spec.vz == spec.vz  # type: ignore[attr-defined]
+    assert LandingTask.create(0.0, 0.0).family == PINNED_FAMILY_423B5EB
+
+
+def test_a_landing_spec_validates_like_a_task() -> None:
+    from uavland.landing import LandingSpec
+
+    for kwargs, name in (
+        ({"gear": "tripod"}, "gear"),
+        ({"vz": -1.0}, "vz"),
+        ({"dt": 0.0}, "dt"),
+        ({"duration": float("nan")}, "duration"),
+        ({"certify": 1}, "certify"),
+        ({"vehicle": {"fuselage_mass": 1.0}}, "vehicle"),
+    ):
+        with pytest.raises(ParameterError) as info:
+            LandingSpec(**kwargs)  # type: ignore[arg-type]
+        assert info.value.field == name
+        if name != "vehicle":
+            with pytest.raises(ParameterError) as again:
+                LandingTask.create(0.0, 0.0, **kwargs)
+            assert again.value.field == name

@@ -12,7 +12,7 @@ mixed in.
 A task's **family** is the same hash without the point: all the points of one map share it.
 
 Workers run :func:`execute`, which never raises: whatever happens becomes a :class:`Result`
-with an outcome (:data:`~uavland.sweep.landing.OUTCOMES`), a message and the wall time.
+with an outcome (:data:`~uavland.landing.OUTCOMES`), a message and the wall time.
 """
 
 from __future__ import annotations
@@ -39,17 +39,10 @@ from uavland.errors import (
     ParameterError,
     SimulationDiverged,
     StableStepWarning,
+    TaskTimeout,
 )
-from uavland.physics import Physics
-from uavland.simulation import (
-    DEFAULT_DT,
-    check_run_size,
-    log_sample_bytes,
-    steps_per_period,
-)
-from uavland.sweep.landing import (
+from uavland.landing import (
     BEYOND_LIMIT,
-    CHECK_RATE_HZ,
     DIVERGED,
     DURATION_S,
     ERROR,
@@ -57,11 +50,14 @@ from uavland.sweep.landing import (
     SETTLE_SPEED,
     SETTLE_TIME_S,
     TIMEOUT,
-    TaskTimeout,
-    simulate_landing,
+    LandingSpec,
+    check_landing_settings,
+    classify,
 )
+from uavland.physics import Physics
+from uavland.simulation import DEFAULT_DT
 from uavland.vehicle.model import Vehicle
-from uavland.vehicle.params import N_LEGS, VehicleParams
+from uavland.vehicle.params import VehicleParams, check_gear
 
 log = logging.getLogger("uavland.sweep")
 
@@ -163,7 +159,7 @@ class _Lru:
         return value
 
 
-_VEHICLES = _Lru(_CACHE_SIZE)
+_PARAMS = _Lru(_CACHE_SIZE)
 _PHYSICS = _Lru(_CACHE_SIZE)
 
 
@@ -234,7 +230,7 @@ class _Keyed:
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class LandingTask(_Keyed):
-    """One landing from touchdown (see :func:`~uavland.sweep.landing.simulate_landing`).
+    """One landing from touchdown (see :func:`~uavland.landing.classify`).
 
     Build it with :meth:`create`; the vehicle and the physics are held as canonical JSON so
     the task stays small, hashable and the same in every process.
@@ -270,29 +266,23 @@ class LandingTask(_Keyed):
     _family: str = field(default="", init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        for name in ("slope_deg", "vy", "vz", "dt", "duration", "settle_speed", "settle_time"):
+        for name in ("slope_deg", "vy"):
             value = getattr(self, name)
             if isinstance(value, bool) or not math.isfinite(float(value)):
                 raise ParameterError(name, f"must be a finite number, got {value!r}")
             object.__setattr__(self, name, float(value) + 0.0)
-        if not isinstance(self.certify, bool):
-            raise ParameterError("certify", f"must be True or False, got {self.certify!r}")
-        if self.gear not in ("adaptive", "conventional"):
-            raise ParameterError("gear", f"must be 'adaptive' or 'conventional', got {self.gear!r}")
-        if self.vz < 0.0:
-            raise ParameterError("vz", f"must be a descent speed >= 0 [m/s], got {self.vz!r}")
-        if not 0.0 < self.dt <= 0.01:
-            raise ParameterError("dt", f"must be in (0, 0.01] [s], got {self.dt!r}")
-        if self.duration <= 0.0:
-            raise ParameterError("duration", f"must be > 0 [s], got {self.duration!r}")
-        # An absurd duration is refused here, in the driver, not by every task in a worker:
-        # the log of a landing of the adaptive gear (per leg 4 joints, 3 servos, 1 absorber).
-        check_run_size(
-            self.duration,
-            self.dt,
-            steps_per_period("log_rate", CHECK_RATE_HZ, self.dt) * self.dt,
-            log_sample_bytes(7 + 4 * N_LEGS, 6 + 4 * N_LEGS, N_LEGS, N_LEGS, 3 * N_LEGS),
+        # the validation of LandingSpec: a task is a spec at a point
+        numbers = check_landing_settings(
+            vz=self.vz,
+            dt=self.dt,
+            duration=self.duration,
+            settle_speed=self.settle_speed,
+            settle_time=self.settle_time,
+            certify=self.certify,
         )
+        for name, value in numbers.items():
+            object.__setattr__(self, name, value)
+        check_gear(self.gear)
         if not self.vehicle_json:
             object.__setattr__(self, "vehicle_json", canonical_json(vehicle_params_dict(None)))
         if not self.physics_json:
@@ -316,6 +306,40 @@ class LandingTask(_Keyed):
             vehicle_json=canonical_json(vehicle_params_dict(vehicle)),
             physics_json=canonical_json(physics_dict(physics)),
             **kwargs,
+        )
+
+    @classmethod
+    def from_spec(cls, spec: LandingSpec, slope_deg: float, vy: float) -> LandingTask:
+        """The task of a landing spec at a point (the key :meth:`create` gives it)."""
+        return cls.create(
+            slope_deg,
+            vy,
+            vehicle=spec.vehicle,
+            physics=spec.physics,
+            gear=spec.gear,
+            vz=spec.vz,
+            dt=spec.dt,
+            duration=spec.duration,
+            settle_speed=spec.settle_speed,
+            settle_time=spec.settle_time,
+            certify=spec.certify,
+        )
+
+    @property
+    def spec(self) -> LandingSpec:
+        """The landing without its point (its vehicle and physics built once per process)."""
+        return LandingSpec(
+            vehicle=_PARAMS.get(
+                self.vehicle_json, lambda: VehicleParams.from_dict(json.loads(self.vehicle_json))
+            ),
+            physics=self.physics(),
+            gear=check_gear(self.gear),
+            vz=self.vz,
+            dt=self.dt,
+            duration=self.duration,
+            settle_speed=self.settle_speed,
+            settle_time=self.settle_time,
+            certify=self.certify,
         )
 
     def inputs(self) -> dict[str, Any]:
@@ -357,13 +381,7 @@ class LandingTask(_Keyed):
 
     def vehicle(self) -> Vehicle:
         """The vehicle (built once per worker process)."""
-        return _VEHICLES.get(
-            f"{self.gear}:{self.vehicle_json}",
-            lambda: Vehicle.paper(
-                gear=self.gear,  # type: ignore[arg-type]
-                params=VehicleParams.from_dict(json.loads(self.vehicle_json)),
-            ),
-        )
+        return self.spec.built_vehicle()
 
     def physics(self) -> Physics:
         """The physics (built once per worker process)."""
@@ -374,27 +392,14 @@ class LandingTask(_Keyed):
     def run(self, deadline: float | None = None) -> tuple[str, dict[str, Any]]:
         """Simulate the landing; the outcome and its metrics."""
         timeout = None if deadline is None else max(deadline - time.perf_counter(), 0.0)
-        return simulate_landing(
-            self.slope_deg,
-            self.vy,
-            vz=self.vz,
-            gear=self.gear,
-            vehicle=self.vehicle(),
-            physics=self.physics(),
-            dt=self.dt,
-            duration=self.duration,
-            settle_speed=self.settle_speed,
-            settle_time=self.settle_time,
-            timeout=timeout,
-            certify=self.certify,
-        )
+        return classify(self.spec, self.slope_deg, self.vy, timeout=timeout)
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class FunctionTask(_Keyed):
     """A point evaluated by any importable function: ``f(slope_deg, vy, **params)``.
 
-    The function returns an outcome (one of :data:`~uavland.sweep.landing.OUTCOMES`), a bool
+    The function returns an outcome (one of :data:`~uavland.landing.OUTCOMES`), a bool
     (True: stable) or a pair (outcome, metrics dict). It is named by its import path
     (``"package.module:function"``) so that the task stays plain and workers import it. The
     analytic maps of :mod:`uavland.sweep.synthetic` exercise the search and the machinery.
@@ -476,8 +481,8 @@ class Result:
 
     Attributes:
         key: The task's content key.
-        outcome: One of :data:`~uavland.sweep.landing.OUTCOMES`.
-        metrics: Plain values (see :func:`~uavland.sweep.landing.simulate_landing`).
+        outcome: One of :data:`~uavland.landing.OUTCOMES`.
+        metrics: Plain values (see :func:`~uavland.landing.classify`).
         message: Why, for ``error``, ``timeout``, ``diverged`` and ``beyond adaptation limit``.
         wall_time_s: Wall time of the task in its worker [s].
         worker: ``host:pid`` of the worker.

@@ -19,9 +19,31 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import asdict, dataclass, field, fields, replace
-from typing import Any
+from typing import Any, Literal, cast
 
 from uavland.errors import ParameterError
+
+#: A landing gear of the paper's UAV: ``"adaptive"`` (jointed legs, adapted to the terrain) or
+#: ``"conventional"`` (the legs frozen at the nominal pose: four rigid fulcrums).
+GearName = Literal["adaptive", "conventional"]
+#: Every :data:`GearName`.
+GEARS: tuple[GearName, ...] = ("adaptive", "conventional")
+
+
+def check_gear(gear: object, name: str = "gear") -> GearName:
+    """The gear name, checked: the one validation of a gear everywhere uavland takes one.
+
+    Args:
+        gear: ``"adaptive"`` or ``"conventional"``.
+        name: The input's name in the error.
+
+    Raises:
+        ParameterError: Anything else.
+    """
+    if gear == "adaptive" or gear == "conventional":
+        return cast(GearName, gear)
+    raise ParameterError(name, f"must be 'adaptive' or 'conventional', got {gear!r}")
+
 
 #: Number of legs of the paper's gear.
 N_LEGS = 4

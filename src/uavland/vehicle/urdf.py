@@ -37,11 +37,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uavland._version import __version__
-from uavland.errors import ParameterError
 from uavland.vehicle.kinematics import LegGeometry
-from uavland.vehicle.params import N_LEGS, VehicleParams
+from uavland.vehicle.params import N_LEGS, GearName, VehicleParams, check_gear
 
-Gear = Literal["adaptive", "conventional"]
+Gear = GearName
 
 _COLORS = {
     "fuselage": "0.25 0.27 0.30 1",
@@ -246,8 +245,7 @@ def write_urdf(params: VehicleParams | None = None, gear: Gear = "adaptive") -> 
     """
     if params is None:
         params = VehicleParams()
-    if gear not in ("adaptive", "conventional"):
-        raise ParameterError("gear", f"must be 'adaptive' or 'conventional', got {gear!r}")
+    check_gear(gear)
     frozen = gear == "conventional"
     nominal = nominal_leg_angles(params)
     name = "uavland_uav" if not frozen else "uavland_uav_conventional"

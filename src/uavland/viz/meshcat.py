@@ -235,10 +235,10 @@ def vehicle_from_meta(meta: dict[str, Any]) -> Vehicle:
         ParameterError: The metadata does not describe a paper-style vehicle.
     """
     from uavland.vehicle.model import Vehicle
-    from uavland.vehicle.params import VehicleParams
+    from uavland.vehicle.params import GEARS, VehicleParams
 
     gear = meta.get("gear")
-    if gear not in ("adaptive", "conventional"):
+    if gear not in GEARS:
         raise ParameterError(
             "vehicle",
             f"the trajectory's vehicle {meta.get('vehicle')!r} (gear {gear!r}) cannot be rebuilt "
