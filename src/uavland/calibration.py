@@ -24,17 +24,25 @@ import math
 import time
 import warnings
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 from scipy.optimize import brentq
 
-from uavland.errors import ParameterError, StableStepWarning
+from uavland.errors import ParameterError, StableStepWarning, UavlandError
+from uavland.landing import DURATION_S, SCAN_MPS, STABLE, LandingSpec, classify
 from uavland.paper import target
 from uavland.physics import Physics
-from uavland.scenarios import drop_test, landing_case
+from uavland.scenarios import drop_test
 from uavland.simulation import DEFAULT_DT
+from uavland.sweep.executors import SweepExecutor
+from uavland.sweep.progress import Progress
+from uavland.sweep.runner import DEFAULT_TIMEOUT_S
+from uavland.sweep.store import ResultStore
+from uavland.sweep.transition import first_transitions
 from uavland.terrain import Step
 from uavland.vehicle.model import Vehicle
+from uavland.vehicle.params import check_gear
 
 #: The fitting set: name -> published value (from :mod:`uavland.paper`).
 FITTING_SET = {
@@ -45,10 +53,10 @@ FITTING_SET = {
 }
 #: Speed resolution of the boundary bisection [m/s] (the paper quotes 1 mm/s).
 BOUNDARY_RESOLUTION_MPS = 1e-3
-#: Coarse scan step of the boundary search [m/s]: below the width of any stable island seen.
-BOUNDARY_SCAN_MPS = 0.25
-#: Simulated time of one boundary landing [s]: the paper's slowest overturn is at 1.8 s.
-BOUNDARY_DURATION_S = 2.2
+#: Coarse scan step of the boundary search [m/s]: :data:`uavland.landing.SCAN_MPS`.
+BOUNDARY_SCAN_MPS = SCAN_MPS
+#: Simulated time of one boundary landing [s]: :data:`uavland.landing.DURATION_S`.
+BOUNDARY_DURATION_S = DURATION_S
 #: Stribeck drop kept by the friction fit: mu_m = mu_s - this.
 FRICTION_DROP = 0.2
 
@@ -57,6 +65,18 @@ def _quiet(fn: Any, *args: Any, **kwargs: Any) -> Any:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", StableStepWarning)
         return fn(*args, **kwargs)
+
+
+def _spec(
+    vehicle: Vehicle | None, physics: Physics, gear: str, dt: float, duration: float
+) -> LandingSpec:
+    """The landing of the calibration: the sweep's (from touchdown, 1.5 m/s descent)."""
+    gear = check_gear(gear)
+    if vehicle is not None and vehicle.gear == "conventional" and gear == "adaptive":
+        raise ParameterError(
+            "gear", "'adaptive' was asked for a conventional vehicle; pass Vehicle.paper()"
+        )
+    return LandingSpec.of(vehicle, physics=physics, gear=gear, dt=dt, duration=duration)
 
 
 def landing_is_stable(
@@ -69,20 +89,12 @@ def landing_is_stable(
     duration: float = BOUNDARY_DURATION_S,
     dt: float = DEFAULT_DT,
 ) -> bool:
-    """Whether a landing from touchdown at 1.5 m/s descent and ``vy`` stays up (d_min > 0)."""
-    result = _quiet(
-        landing_case,
-        slope_deg,
-        vy,
-        gear,
-        vehicle=vehicle,
-        duration=duration,
-        dt=dt,
-        physics=physics,
-        stop_on_overturn=True,
-        settle=True,
-    )
-    return not result.metrics["overturned"]
+    """Whether a landing from touchdown at 1.5 m/s descent and ``vy`` stays up.
+
+    The verdict of :func:`uavland.landing.classify`, the sweep's (``stable``).
+    """
+    outcome, _ = _quiet(classify, _spec(vehicle, physics, gear, dt, duration), slope_deg, vy)
+    return bool(outcome == STABLE)
 
 
 def boundary_at_slope(
@@ -96,30 +108,66 @@ def boundary_at_slope(
     scan: float = BOUNDARY_SCAN_MPS,
     gear: str = "adaptive",
     dt: float = DEFAULT_DT,
+    duration: float = BOUNDARY_DURATION_S,
+    executor: str | SweepExecutor = "inline",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    db: str | Path | ResultStore | None = None,
+    timeout: float | None = DEFAULT_TIMEOUT_S,
+    progress: bool | Progress | None = False,
 ) -> float | None:
     """The first stable-to-overturned transition from vy = 0 towards ``sign`` [m/s].
 
-    A coarse scan brackets the transition, a bisection refines it to ``resolution``. Returns
-    None when every speed up to ``vy_max`` is stable. (The full boundary search, with every
-    transition and at scale, is :mod:`uavland.sweep`'s job.)
+    A coarse scan brackets the transition, a bisection on the sweep's lattice of speeds
+    refines it to ``resolution`` (:func:`uavland.sweep.transition.first_transition_search`,
+    run by the sweep's runner; every landing classified by :func:`uavland.landing.classify`).
+    Returns None when every speed up to ``vy_max`` is stable.
+
+    Args:
+        vehicle: The vehicle (a paper-style one; default the paper's UAV).
+        slope_deg: Slope [deg].
+        physics: The physics.
+        sign: +1 for the boundary at positive vy, -1 for the negative one.
+        vy_max: Highest speed searched, abs(vy) [m/s].
+        resolution: Bisection resolution [m/s].
+        scan: Coarse scan step [m/s].
+        gear: ``"adaptive"`` or ``"conventional"``.
+        dt: Time step [s].
+        duration: Longest simulated time of one landing [s].
+        executor: ``"inline"`` (default: this process, as a fit calls it many times),
+            ``"processes"``, ``"dask"`` or a SweepExecutor.
+        workers: Worker count (processes, local Dask cluster).
+        scheduler: Dask scheduler address.
+        db: Results store (a path or an open ResultStore): landings already in it are reused.
+        timeout: Wall-clock budget of one landing [s].
+        progress: Show a progress bar (None: on an interactive terminal outside CI).
+
+    Raises:
+        ParameterError: Bad settings.
+        UavlandError: A landing of the search failed (``error`` or ``timeout``).
     """
-    if sign not in (1, -1):
-        raise ParameterError("sign", f"must be +1 or -1, got {sign!r}")
-    stable_vy = 0.0
-    vy = scan
-    while vy <= vy_max + 1e-12:
-        if not landing_is_stable(vehicle, slope_deg, sign * vy, physics, gear=gear, dt=dt):
-            lo, hi = stable_vy, vy
-            while hi - lo > resolution:
-                mid = 0.5 * (lo + hi)
-                if landing_is_stable(vehicle, slope_deg, sign * mid, physics, gear=gear, dt=dt):
-                    lo = mid
-                else:
-                    hi = mid
-            return sign * 0.5 * (lo + hi)
-        stable_vy = vy
-        vy += scan
-    return None
+    spec = _spec(vehicle, physics, gear, dt, duration)
+    [found], _ = first_transitions(
+        [spec],
+        slope_deg,
+        sign=sign,
+        vy_max=vy_max,
+        resolution=resolution,
+        scan=scan,
+        executor=executor,
+        workers=workers,
+        scheduler=scheduler,
+        db=db,
+        timeout=timeout,
+        progress=progress,
+    )
+    if found.failures:
+        vy, outcome, message = found.failures[0]
+        raise UavlandError(
+            f"the boundary search at {slope_deg:g} deg failed: vy = {vy:g} m/s gave "
+            f"{outcome} ({message})"
+        )
+    return found.boundary_mps
 
 
 def leg1_step_peak(vehicle: Vehicle | None, physics: Physics, dt: float = DEFAULT_DT) -> float:

@@ -4,8 +4,9 @@ A gear designer's question ("what does a stiffer absorber, or a higher centre of
 the speed at which the vehicle tips over?") and the calibration's diagnostic (which unknown
 could bring the boundary to the paper's figure?). :func:`boundary_sensitivity` varies each
 named parameter over its values, every other parameter at its baseline, and finds the first
-stable-to-overturned transition from vy = 0 (:func:`uavland.calibration.boundary_at_slope`:
-a coarse scan, then a bisection) for each variation, in parallel worker processes.
+stable-to-overturned transition from vy = 0 (as :func:`uavland.calibration.boundary_at_slope`:
+a coarse scan, then a bisection) for each variation, all searched together on the sweep's
+runner (worker processes or Dask, a results store, timeouts).
 
 Parameters are named ``group.field``:
 
@@ -23,30 +24,27 @@ naming the parameter, before anything runs.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import dataclasses
 import math
-import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from uavland.errors import ParameterError, UavlandError
+from uavland.landing import SCAN_MPS, LandingSpec
 from uavland.physics import Physics
-from uavland.sweep.executors import (
-    default_workers,
-    kill_pool,
-    process_pool,
-    workers_failed_to_start,
-)
+from uavland.sweep.executors import SweepExecutor
 from uavland.sweep.grid import apply_parameters
+from uavland.sweep.progress import Progress
+from uavland.sweep.runner import DEFAULT_TIMEOUT_S
+from uavland.sweep.store import ResultStore
 from uavland.sweep.tasks import physics_dict, physics_from_dict
+from uavland.sweep.transition import FirstTransition, check_search, first_transitions
 from uavland.vehicle.params import VehicleParams, check_gear
 
 #: Parameter groups of :class:`Physics` that a variation may name.
 PHYSICS_GROUPS = ("contact", "friction", "absorber", "servo")
-#: Coarse scan step of each boundary search [m/s] (as the calibration's).
-SCAN_MPS = 0.25
 #: Default bisection resolution [m/s]: 1 cm/s, enough to rank parameters (the paper quotes
 #: 1 mm/s; pass resolution=1e-3 for that, at about 3 more landings per variation).
 RESOLUTION_MPS = 0.01
@@ -203,31 +201,6 @@ def _numbers(tree: Mapping[str, Any], prefix: str = "") -> dict[str, float]:
     return out
 
 
-def _search(
-    variation: Variation, settings: Mapping[str, Any]
-) -> tuple[float | None, float, str | None]:
-    """Worker: (boundary, wall time, error message) of one variation; never raises."""
-    from uavland.calibration import boundary_at_slope
-    from uavland.vehicle.model import Vehicle
-
-    start = time.perf_counter()
-    try:
-        vehicle = Vehicle.from_params(VehicleParams.from_dict(dict(variation.vehicle)))
-        boundary = boundary_at_slope(
-            vehicle,
-            settings["slope_deg"],
-            physics_from_dict(variation.physics),
-            sign=settings["sign"],
-            vy_max=settings["vy_max"],
-            resolution=settings["resolution"],
-            scan=settings["scan"],
-            gear=settings["gear"],
-        )
-    except (UavlandError, ValueError, ArithmeticError) as exc:
-        return None, time.perf_counter() - start, f"{type(exc).__name__}: {exc}"
-    return boundary, time.perf_counter() - start, None
-
-
 def boundary_sensitivity(
     variations: Mapping[str, Sequence[float]],
     *,
@@ -242,8 +215,18 @@ def boundary_sensitivity(
     scan: float = SCAN_MPS,
     workers: int | None = None,
     progress: Callable[[SensitivityRow], None] | None = None,
+    executor: str | SweepExecutor | None = None,
+    scheduler: str | None = None,
+    db: str | Path | ResultStore | None = None,
+    timeout: float | None = DEFAULT_TIMEOUT_S,
+    retry_failed: bool = False,
+    bar: bool | Progress | None = False,
 ) -> list[SensitivityRow]:
     """The boundary at one slope for the baseline and each parameter at each of its values.
+
+    The searches (:func:`uavland.sweep.transition.first_transitions`: a coarse scan, then a
+    bisection, as :func:`uavland.calibration.boundary_at_slope`) run together on the sweep's
+    runner, each landing classified by :func:`uavland.landing.classify`.
 
     Args:
         variations: ``group.field`` -> values (see the module docstring).
@@ -259,23 +242,24 @@ def boundary_sensitivity(
         scan: Coarse scan step [m/s].
         workers: Worker processes (default one per core; 1 runs in this process).
         progress: Called with each row as it is found (in completion order).
+        executor: ``"processes"``, ``"dask"``, ``"inline"`` or a SweepExecutor (None:
+            ``"inline"`` for ``workers=1``, else ``"processes"``).
+        scheduler: Dask scheduler address (``executor="dask"``).
+        db: Results store (a path or an open ResultStore); rerunning resumes from it.
+        timeout: Wall-clock budget of one landing [s].
+        retry_failed: Run the store's failed results once more.
+        bar: Show the runner's progress bar (None: on an interactive terminal outside CI).
 
     Returns:
         The rows, baseline first, then in the order of ``variations`` and their values.
 
     Raises:
         ParameterError: A bad parameter name or value, or bad settings; checked before any
-            simulation runs. A search that fails is reported as a ``UavlandError`` naming the
-            variation after the others finished.
+            simulation runs. A search that meets a failed landing (``error``, ``timeout``) is
+            reported as a ``UavlandError`` naming the variation after the others finished.
     """
-    if sign not in (1, -1):
-        raise ParameterError("sign", f"must be +1 or -1, got {sign!r}")
-    check_gear(gear)
-    for name, value, low in (("vy_max", vy_max, 0.0), ("resolution", resolution, 0.0)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > low):
-            raise ParameterError(name, f"must be > 0 [m/s], got {value!r}")
-    if not (math.isfinite(scan) and resolution < scan <= vy_max):
-        raise ParameterError("scan", f"must be in (resolution, vy_max] [m/s], got {scan!r}")
+    check_search(sign, vy_max, resolution, scan)
+    gear = check_gear(gear)
     if not (math.isfinite(slope_deg) and 0.0 <= slope_deg < 90.0):
         raise ParameterError("slope_deg", f"must be in [0, 90) [deg], got {slope_deg!r}")
     if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
@@ -293,47 +277,49 @@ def boundary_sensitivity(
             raise ParameterError(parameter, f"needs a list of values, got {values!r}")
         for value in values:
             todo.append(make_variation(parameter, float(value), base_vehicle, base_physics))
-    settings = {
-        "slope_deg": float(slope_deg),
-        "sign": sign,
-        "gear": gear,
-        "vy_max": float(vy_max),
-        "resolution": float(resolution),
-        "scan": float(scan),
-    }
-    n_workers = min(len(todo), int(workers) if workers is not None else default_workers())
+    specs = [
+        LandingSpec(
+            vehicle=VehicleParams.from_dict(dict(v.vehicle)),
+            physics=physics_from_dict(v.physics),
+            gear=gear,
+        )
+        for v in todo
+    ]
     rows: list[SensitivityRow | None] = [None] * len(todo)
     errors: list[str] = []
 
-    def record(i: int, outcome: tuple[float | None, float, str | None]) -> None:
-        boundary, wall, error = outcome
+    def record(i: int, found: FirstTransition) -> None:
         v = todo[i]
-        if error is not None:
-            errors.append(f"{v.parameter or 'baseline'} = {v.value}: {error}")
-        row = SensitivityRow(v.parameter, v.value, boundary, dict(v.adjusted), wall)
+        for vy, outcome, message in found.failures:
+            errors.append(
+                f"{v.parameter or 'baseline'} = {v.value}: vy = {vy:g} m/s gave "
+                f"{outcome} ({message})"
+            )
+        row = SensitivityRow(
+            v.parameter, v.value, found.boundary_mps, dict(v.adjusted), found.wall_time_s
+        )
         rows[i] = row
-        if progress is not None and error is None:
+        if progress is not None and not found.failures:
             progress(row)
 
-    if n_workers <= 1:
-        for i, v in enumerate(todo):
-            record(i, _search(v, settings))
-    else:
-        pool = process_pool(n_workers)
-        try:
-            futures = {pool.submit(_search, v, settings): i for i, v in enumerate(todo)}
-            for future in cf.as_completed(futures):
-                record(futures[future], future.result())
-        except cf.process.BrokenProcessPool as exc:
-            if not any(row is not None for row in rows):
-                raise workers_failed_to_start() from exc
-            raise UavlandError(f"a worker process died during the search: {exc}") from exc
-        except BaseException:
-            # Interrupted (Ctrl-C, SIGTERM): the searches in flight are not waited for.
-            kill_pool(pool)
-            raise
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+    if executor is None:
+        executor = "inline" if workers is not None and int(workers) == 1 else "processes"
+    first_transitions(
+        specs,
+        float(slope_deg),
+        sign=sign,
+        vy_max=float(vy_max),
+        resolution=float(resolution),
+        scan=float(scan),
+        executor=executor,
+        workers=None if workers is None else min(int(workers), len(todo)),
+        scheduler=scheduler,
+        db=db,
+        retry_failed=retry_failed,
+        timeout=timeout,
+        progress=bar,
+        on_result=record,
+    )
     if errors:
         raise UavlandError("the boundary search failed for " + "; ".join(errors))
     return [row for row in rows if row is not None]

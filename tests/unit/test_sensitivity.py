@@ -12,8 +12,13 @@ import uavland.calibration as cal
 from uavland import sensitivity as sens
 from uavland.cli import EXIT_BAD_INPUT, EXIT_OK, main
 from uavland.errors import ParameterError
+from uavland.landing import OVERTURNED, STABLE, LandingSpec
 from uavland.physics import Physics
 from uavland.vehicle.params import VehicleParams
+
+# A transition is the middle of two neighbouring lattice speeds (the default resolution, 1 cm/s),
+# within half a step of the synthetic boundary, plus the lattice's rounding to 1e-10 m/s.
+HALF_STEP = 0.5 * sens.RESOLUTION_MPS + 1e-9
 
 
 def test_parse_variation() -> None:
@@ -49,15 +54,21 @@ def test_variations_are_validated_and_coupled() -> None:
         assert name in str(info.value)
 
 
+def _synthetic_boundary(monkeypatch: pytest.MonkeyPatch, seen: list[dict[str, Any]]) -> None:
+    """The one classifier replaced (inline): stable below |vy| = 4 - mu_s, always for mu_s < 1."""
+
+    def classify(spec: LandingSpec, slope: float, vy: float, **_: Any) -> tuple[str, dict]:
+        seen.append({"slope": slope, "vy": vy, "gear": spec.gear})
+        assert spec.physics is not None
+        mu = spec.physics.friction.mu_s
+        return (STABLE if mu < 1.0 or abs(vy) < 4.0 - mu else OVERTURNED), {}
+
+    monkeypatch.setattr("uavland.sweep.tasks.classify", classify)
+
+
 def test_rows_come_back_in_order_with_the_search_settings(monkeypatch: pytest.MonkeyPatch) -> None:
     seen: list[dict[str, Any]] = []
-
-    def fake(vehicle: Any, slope: float, physics: Physics, **settings: Any) -> float | None:
-        seen.append({"slope": slope, **settings})
-        mu = physics.friction.mu_s
-        return None if mu < 1.0 else settings["sign"] * (4.0 - mu)  # a synthetic boundary
-
-    monkeypatch.setattr(cal, "boundary_at_slope", fake)
+    _synthetic_boundary(monkeypatch, seen)
     reported: list[sens.SensitivityRow] = []
     rows = sens.boundary_sensitivity(
         {"friction.mu_s": [1.5, 2.0], "contact.damping": [1000.0]},
@@ -65,6 +76,7 @@ def test_rows_come_back_in_order_with_the_search_settings(monkeypatch: pytest.Mo
         sign=-1,
         workers=1,
         resolution=0.02,
+        physics=cal.with_friction(Physics.paper(), 0.8),
         progress=reported.append,
     )
     assert [(r.parameter, r.value) for r in rows] == [
@@ -73,10 +85,26 @@ def test_rows_come_back_in_order_with_the_search_settings(monkeypatch: pytest.Mo
         ("friction.mu_s", 2.0),
         ("contact.damping", 1000.0),
     ]
-    assert [r.boundary_mps for r in rows] == [None, -2.5, -2.0, None]
-    assert reported == rows
-    assert all(s["slope"] == 5.0 and s["sign"] == -1 and s["resolution"] == 0.02 for s in seen)
-    assert all(s["gear"] == "adaptive" and s["vy_max"] == sens.VY_MAX_MPS for s in seen)
+    found = [r.boundary_mps for r in rows]
+    assert found[0] is None and found[3] is None
+    # within half a lattice step of the synthetic boundary, -(4 - mu_s)
+    assert found[1] == pytest.approx(-2.5, abs=0.01 + 1e-9)
+    assert found[2] == pytest.approx(-2.0, abs=0.01 + 1e-9)
+    assert sorted(reported, key=rows.index) == rows
+    assert all(s["slope"] == 5.0 and s["vy"] < 0.0 and s["gear"] == "adaptive" for s in seen)
+    assert max(-s["vy"] for s in seen) <= sens.VY_MAX_MPS
+
+
+def test_a_store_is_reused(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    seen: list[dict[str, Any]] = []
+    _synthetic_boundary(monkeypatch, seen)
+    db = tmp_path / "sensitivity.sqlite"
+    kwargs: dict[str, Any] = {"workers": 1, "resolution": 0.05, "db": db}
+    first = sens.boundary_sensitivity({"friction.mu_s": [1.5, 2.0]}, **kwargs)
+    ran = len(seen)
+    again = sens.boundary_sensitivity({"friction.mu_s": [1.5, 2.0]}, **kwargs)
+    assert ran > 0 and len(seen) == ran
+    assert [r.boundary_mps for r in again] == [r.boundary_mps for r in first]
 
 
 @pytest.mark.parametrize(
@@ -113,17 +141,22 @@ def test_real_search_in_processes_equals_the_inline_one() -> None:
 def test_cli_sensitivity(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    # a synthetic boundary at 2 mu_s (stable below it), found within half of 1 cm/s
     monkeypatch.setattr(
-        cal, "boundary_at_slope", lambda v, s, physics, **k: 2.0 * physics.friction.mu_s
+        "uavland.sweep.tasks.classify",
+        lambda spec, s, vy, **k: (
+            STABLE if abs(vy) < 2.0 * spec.physics.friction.mu_s else OVERTURNED,
+            {},
+        ),
     )
     out_csv = tmp_path / "rows.csv"
     argv = ["sensitivity", "--vary", "friction.mu_s=1,2", "--workers", "1", "--csv", str(out_csv)]
     assert main([*argv, "--json"]) == EXIT_OK
     payload = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert [r["boundary_mps"] for r in payload["rows"]] == [
-        pytest.approx(2.0 * Physics.paper().friction.mu_s),
-        2.0,
-        4.0,
+        pytest.approx(2.0 * Physics.paper().friction.mu_s, abs=HALF_STEP),
+        pytest.approx(2.0, abs=HALF_STEP),
+        pytest.approx(4.0, abs=HALF_STEP),
     ]
     lines = out_csv.read_text().splitlines()
     assert lines[0].startswith("parameter,value,boundary_mps") and len(lines) == 4
@@ -132,12 +165,14 @@ def test_cli_sensitivity(
     assert "friction.mu_s" in captured.out and "(baseline)" in captured.out
     assert main([*argv, "--set", "friction.mu_s=3"]) == EXIT_OK
     assert "baseline: friction.mu_s = 3" in capsys.readouterr().out
-    assert "friction.mu_s = 2: +4.000 m/s" in captured.err  # progress, one line per row
+    assert "friction.mu_s = 2: +3.995 m/s" in captured.err  # progress, one line per row
     assert main(["sensitivity", "--vary", "friction.nope=1"]) == EXIT_BAD_INPUT
     assert "friction.nope" in capsys.readouterr().err
     # --set moves the baseline: mu_s = 3 there, the variation's rows unchanged
     assert main([*argv, "--set", "friction.mu_s=3", "--json"]) == EXIT_OK
     payload = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert payload["baseline"] == {"friction.mu_s": 3.0}
-    assert [r["boundary_mps"] for r in payload["rows"]] == [6.0, 2.0, 4.0]
+    assert [r["boundary_mps"] for r in payload["rows"]] == [
+        pytest.approx(v, abs=HALF_STEP) for v in (6.0, 2.0, 4.0)
+    ]
     assert main([*argv, "--set", "friction.mu_s=3,4"]) == EXIT_BAD_INPUT

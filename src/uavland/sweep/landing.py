@@ -9,7 +9,6 @@ layer, where the calibration and the scenarios use it too; this module keeps the
 from __future__ import annotations
 
 from uavland.errors import TaskTimeout
-from uavland.stability import stability_distance_fast
 from uavland.landing import (
     _SIMULATIONS,
     BEYOND_LIMIT,
@@ -42,6 +41,7 @@ from uavland.landing import (
     tipping_barrier,
     upslope_trend_vy,
 )
+from uavland.stability import stability_distance_fast
 
 __all__ = [
     "BEYOND_LIMIT",
