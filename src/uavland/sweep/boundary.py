@@ -53,6 +53,7 @@ from uavland.simulation import DEFAULT_DT
 from uavland.sweep.executors import SweepExecutor, make_executor
 from uavland.sweep.landing import (
     DURATION_S,
+    SCAN_MPS,  # the default scan step of one slope searched on its own [m/s]
     SETTLE_SPEED,
     SETTLE_TIME_S,
     STABLE,
@@ -71,9 +72,6 @@ from uavland.vehicle.params import VehicleParams
 EXCLUDED = "excluded"
 #: Default bisection resolution [m/s]: the paper quotes its boundaries to 1 mm/s.
 RESOLUTION_MPS = 1e-3
-#: Default scan step of one slope searched on its own [m/s]: narrower than any stable island
-#: seen on the paper's UAV.
-SCAN_MPS = 0.25
 #: Default scan step of a map of at least :data:`MAP_MIN_SLOPES` slopes [m/s] (the safety
 #: scan): with the map search's propagation it finds every transition that the exhaustive
 #: 0.25 m/s scan finds on the paper's map (benchmarks/bench_boundary.py, part D).
