@@ -33,11 +33,10 @@ from uavland.errors import (
     SimulationDiverged,
     StableStepWarning,
 )
+from uavland.landing import CERTIFICATE_MARGIN, tipping_barrier, touchdown_state
 from uavland.physics import Physics
-from uavland.scenarios import touchdown_state
 from uavland.simulation import ServoCommand, Simulation, State, steps_per_period
 from uavland.stability import stability_distance_fast
-from uavland.sweep.landing import CERTIFICATE_MARGIN, tipping_barrier
 from uavland.terrain import Flat, Slope, Step, Terrain
 from uavland.vehicle.model import Vehicle
 
