@@ -127,25 +127,3 @@ def announce_if_cold() -> None:
             file=sys.stderr,
             flush=True,
         )
-
-
-def warmup() -> float:
-    """Compile (or load) every compiled function of the engine; return the time taken [s].
-
-    Runs a short drop of the paper's UAV on a step and the stability criterion, so that later
-    runs (and worker processes) load them from the cache.
-    """
-    import time
-
-    import numpy as np
-
-    from uavland.scenarios import drop_test
-    from uavland.stability import stability_distance_fast
-    from uavland.terrain import Step
-
-    start = time.perf_counter()
-    announce_if_cold()
-    drop_test(None, Step(step_height=0.05), duration=0.01)
-    square = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])  # [m]
-    stability_distance_fast(square, 0.0, 0.0)
-    return time.perf_counter() - start

@@ -39,7 +39,7 @@ from uavland.sweep.executors import (
     process_pool,
     workers_failed_to_start,
 )
-from uavland.sweep.grid import apply_parameters
+from uavland.sweep.parameters import apply_parameters
 from uavland.sweep.tasks import physics_dict, physics_from_dict
 from uavland.vehicle.params import VehicleParams
 
@@ -150,7 +150,7 @@ def apply_parameter(
     """(vehicle, physics, adjusted) with one parameter set (see the module docstring).
 
     The parameter is checked here (an existing number field, named in the error); setting it
-    is :func:`uavland.sweep.grid.apply_parameters`, the Monte Carlo's, which also keeps the
+    is :func:`uavland.sweep.parameters.apply_parameters`, the Monte Carlo's, which also keeps the
     Stribeck ratio mu_m / mu_s. ``adjusted`` is whatever else changed.
 
     Raises:

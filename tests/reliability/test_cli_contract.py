@@ -300,7 +300,7 @@ def test_a_closed_stdout_ends_without_a_traceback() -> None:
 
 def test_the_exit_statuses_are_one_source() -> None:
     from uavland import _status
-    from uavland.sweep import cli as sweep_cli
+    from uavland.cli import sweep as sweep_cli
 
     assert cli.EXIT_OK is _status.EXIT_OK and sweep_cli.EXIT_OK is _status.EXIT_OK
     assert len({_status.EXIT_OK, _status.EXIT_FAILED, _status.EXIT_BAD_INPUT}) == 3

@@ -12,7 +12,8 @@ import pytest
 from uavland.errors import ParameterError
 from uavland.sensitivity import SensitivityRow, sensitivity_dataframe
 from uavland.sweep.boundary import BoundaryResult, stability_boundary
-from uavland.sweep.grid import ProbabilityMap, stability_grid
+from uavland.sweep.grid import stability_grid
+from uavland.sweep.montecarlo import ProbabilityMap
 
 pd = pytest.importorskip("pandas")
 

@@ -29,3 +29,22 @@ def test_an_unknown_name_is_an_attribute_error() -> None:
         assert "no_such_name" in str(exc)
     else:  # pragma: no cover - the point of the test
         raise AssertionError("uavland.no_such_name resolved")
+
+
+def test_import_uavland_cli_does_not_import_the_sweep_nor_the_figures() -> None:
+    code = (
+        "import sys, uavland.cli; "
+        "print(sorted(m for m in sys.modules if m == 'matplotlib' or "
+        "m.startswith(('uavland.sweep', 'uavland.viz', 'matplotlib.'))))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_building_the_parser_imports_no_sweep_either() -> None:
+    code = (
+        "import sys, uavland.cli; uavland.cli.build_parser(); "
+        "print(sorted(m for m in sys.modules if m.startswith(('uavland.sweep', 'uavland.viz'))))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

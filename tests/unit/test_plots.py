@@ -23,7 +23,8 @@ from uavland.errors import ParameterError  # noqa: E402
 from uavland.paper import target  # noqa: E402
 from uavland.sweep import plot as sweep_plot  # noqa: E402
 from uavland.sweep.boundary import BoundaryResult, stability_boundary  # noqa: E402
-from uavland.sweep.grid import ProbabilityMap, stability_grid  # noqa: E402
+from uavland.sweep.grid import stability_grid  # noqa: E402
+from uavland.sweep.montecarlo import ProbabilityMap  # noqa: E402
 from uavland.viz import figure7, figure9, figure10, plot_drop, plot_landing  # noqa: E402
 from uavland.viz.plots import GID_PAPER, GID_RESULT  # noqa: E402
 

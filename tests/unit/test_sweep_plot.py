@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 from uavland.sweep.boundary import stability_boundary
-from uavland.sweep.grid import stability_grid, stability_probability
+from uavland.sweep.grid import stability_grid
+from uavland.sweep.montecarlo import stability_probability
 
 pytest.importorskip("matplotlib")
 

@@ -15,12 +15,12 @@ from uavland.sweep.boundary import (
     lattice_speed,
     range_from_spec,
     search_indices,
-    segments,
     slopes_from_spec,
     stability_boundary,
     stable_runs,
 )
 from uavland.sweep.landing import exclusion_edge, is_excluded, upslope_trend_vy
+from uavland.sweep.lattice import segments
 
 RES = 1e-3  # the default resolution [m/s]
 # A found transition lies between two lattice points one resolution step apart; lattice

@@ -8,10 +8,14 @@ The parts, from one point to the landing judgment:
 * :mod:`~uavland.sweep.executors`: local processes (default), a Dask cluster, inline;
 * :mod:`~uavland.sweep.store`: the SQLite results store (resume, one row per simulation);
 * :mod:`~uavland.sweep.runner`: the driver (reuse, failures, progress);
+* :mod:`~uavland.sweep.lattice`: the slopes, the speed lattice and the search's spec;
+* :mod:`~uavland.sweep.results`: what a search returns (one slope, the boundary table);
 * :mod:`~uavland.sweep.boundary`: the boundary search (scan + bisection, every transition);
-* :mod:`~uavland.sweep.grid`: full grids and Monte Carlo probability maps;
+* :mod:`~uavland.sweep.grid`: full grids;
+* :mod:`~uavland.sweep.parameters`: dotted parameter paths (``friction.mu_s``, ``vz``);
+* :mod:`~uavland.sweep.montecarlo`: draws of uncertain parameters, probability maps;
 * :mod:`~uavland.sweep.envelope`: the landing envelope (``is_safe``, ``margin``);
-* :mod:`~uavland.sweep.plot`: Figure 10.
+* :mod:`~uavland.sweep.plot`: Figure 10 (it takes results; they do not import it).
 """
 
 from uavland.sweep.boundary import (
@@ -30,14 +34,7 @@ from uavland.sweep.executors import (
     SweepExecutor,
     make_executor,
 )
-from uavland.sweep.grid import (
-    GridResult,
-    Normal,
-    ProbabilityMap,
-    Uniform,
-    stability_grid,
-    stability_probability,
-)
+from uavland.sweep.grid import GridResult, stability_grid
 from uavland.sweep.landing import (
     OUTCOMES,
     exclusion_edge,
@@ -45,6 +42,7 @@ from uavland.sweep.landing import (
     simulate_landing,
     upslope_trend_vy,
 )
+from uavland.sweep.montecarlo import Normal, ProbabilityMap, Uniform, stability_probability
 from uavland.sweep.runner import Runner, RunStats
 from uavland.sweep.store import ResultStore
 from uavland.sweep.tasks import FunctionTask, LandingTask, Result, content_key, execute

@@ -33,13 +33,8 @@ true boundary lies within one resolution step outside them), what limits each en
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
-from collections import Counter
-from collections.abc import Callable, Generator, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Generator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -56,198 +51,33 @@ from uavland.sweep.landing import (
     SETTLE_SPEED,
     SETTLE_TIME_S,
     STABLE,
-    exclusion_edge,
-    is_excluded,
-    upslope_trend_vy,
+)
+from uavland.sweep.lattice import (
+    EXCLUDED,
+    MAP_MIN_SLOPES,
+    MAP_SCAN_MPS,
+    PAPER_SLOPES_DEG,
+    RESOLUTION_MPS,
+    SCAN_MPS,
+    VY_RANGE_MPS,
+    SearchSpec,
+    check_slopes,
+    lattice_speed,
+    range_from_spec,
+    slope_list,
+    slopes_from_spec,
+    stable_runs,
 )
 from uavland.sweep.progress import Progress
-from uavland.sweep.runner import DEFAULT_TIMEOUT_S, Runner, RunStats, Search
+from uavland.sweep.results import BoundaryResult, SlopeBoundary, Transition, summarise
+from uavland.sweep.runner import DEFAULT_TIMEOUT_S, Runner, Search
 from uavland.sweep.store import ResultStore
 from uavland.sweep.tasks import FunctionTask, LandingTask, Result, Task
 from uavland.vehicle.model import Vehicle
 from uavland.vehicle.params import VehicleParams
 
-#: Pseudo-outcome of a point the paper excludes (not simulated).
-EXCLUDED = "excluded"
-#: Default bisection resolution [m/s]: the paper quotes its boundaries to 1 mm/s.
-RESOLUTION_MPS = 1e-3
-#: Default scan step of one slope searched on its own [m/s]: narrower than any stable island
-#: seen on the paper's UAV.
-SCAN_MPS = 0.25
-#: Default scan step of a map of at least :data:`MAP_MIN_SLOPES` slopes [m/s] (the safety
-#: scan): with the map search's propagation it finds every transition that the exhaustive
-#: 0.25 m/s scan finds on the paper's map (benchmarks/bench_boundary.py, part D).
-MAP_SCAN_MPS = 2.0
-#: Slopes from which the map's scan step is the default (each has a neighbour on both sides).
-MAP_MIN_SLOPES = 3
-#: The paper's range of horizontal speeds [m/s] (section 4.3).
-VY_RANGE_MPS = (-15.0, 15.0)
-#: The paper's slopes: 0 to 20 deg by 0.5 deg [deg].
-PAPER_SLOPES_DEG = tuple(0.5 * i for i in range(41))
-#: Most lattice points one slope may have (1 mm/s over +-15 m/s is 30001).
-MAX_LATTICE_POINTS = 10_000_001
-#: Decimals kept of a lattice speed (k * resolution, so that keys are exactly reproducible).
-_DECIMALS = 10
-
-
-def lattice_speed(index: int, resolution: float) -> float:
-    """The speed of a lattice point [m/s]: ``index * resolution``, rounded to 1e-10."""
-    return round(index * resolution, _DECIMALS) + 0.0
-
-
-# ------------------------------------------------------------------------------ results
-@dataclass(frozen=True, slots=True)
-class Transition:
-    """A change between stable and not stable, bracketed to one lattice step.
-
-    Attributes:
-        vy_mps: Its estimate, the middle of the bracket [m/s].
-        vy_below_mps: The bracket's lower end (simulated) [m/s].
-        vy_above_mps: The bracket's upper end (simulated, or excluded) [m/s].
-        below: Outcome at the lower end.
-        above: Outcome at the upper end.
-    """
-
-    vy_mps: float
-    vy_below_mps: float
-    vy_above_mps: float
-    below: str
-    above: str
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready."""
-        return {
-            "vy_mps": self.vy_mps,
-            "vy_below_mps": self.vy_below_mps,
-            "vy_above_mps": self.vy_above_mps,
-            "below": self.below,
-            "above": self.above,
-        }
-
-
-@dataclass(frozen=True, slots=True)
-class SlopeBoundary:
-    """The outcome of the search at one slope.
-
-    Attributes:
-        slope_deg: Slope [deg].
-        vy_min_mps: Lowest speed simulated stable of the stable interval containing vy = 0
-            [m/s] (None when vy = 0 is not stable or not in the range).
-        vy_max_mps: Highest one [m/s].
-        min_limited_by: What ends the interval below: ``transition``, ``excluded`` or
-            ``range``.
-        max_limited_by: ... above.
-        transitions: Every transition found, by increasing speed.
-        points: Every point evaluated, (vy [m/s], outcome), by increasing speed (excluded
-            points that were not simulated are left out).
-        excluded_below_mps: The edge of the excluded region, -vz / tan(alpha) [m/s] (None on
-            flat ground).
-        upslope_trend_mps: The paper's up-slope trend line at this slope, vz tan(alpha) [m/s].
-        vy_range_mps: The searched range [m/s].
-    """
-
-    slope_deg: float
-    vy_min_mps: float | None
-    vy_max_mps: float | None
-    min_limited_by: str | None
-    max_limited_by: str | None
-    transitions: tuple[Transition, ...]
-    points: tuple[tuple[float, str], ...]
-    excluded_below_mps: float | None
-    upslope_trend_mps: float
-    vy_range_mps: tuple[float, float]
-
-    @property
-    def evaluations(self) -> int:
-        """Points evaluated at this slope."""
-        return len(self.points)
-
-    def outcome_counts(self) -> dict[str, int]:
-        """Evaluated points per outcome."""
-        return dict(Counter(o for _, o in self.points))
-
-    def stable_intervals(self) -> list[tuple[float, float]]:
-        """Every run of neighbouring points simulated stable, as (lowest, highest) [m/s]."""
-        return stable_runs(self.points)
-
-    def segments(self) -> list[tuple[float, float, str]]:
-        """The range cut into (from, to, outcome) [m/s]: the map of this slope.
-
-        Neighbouring evaluated points of the same outcome form a segment; two segments meet
-        half-way between their closest points, and the excluded region at its exact edge.
-        """
-        return segments(
-            self.points, self.vy_range_mps, self.excluded_below_mps, include_excluded=True
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready (the entries of ``uavland boundary --json``'s ``boundaries``)."""
-        return {
-            "slope_deg": self.slope_deg,
-            "vy_min_mps": self.vy_min_mps,
-            "vy_max_mps": self.vy_max_mps,
-            "min_limited_by": self.min_limited_by,
-            "max_limited_by": self.max_limited_by,
-            "transitions": [t.to_dict() for t in self.transitions],
-            "excluded_below_mps": self.excluded_below_mps,
-            "upslope_trend_mps": self.upslope_trend_mps,
-            "evaluations": self.evaluations,
-            "outcomes": self.outcome_counts(),
-        }
-
-
-def stable_runs(points: Sequence[tuple[float, str]]) -> list[tuple[float, float]]:
-    """Runs of neighbouring stable points in (vy, outcome) pairs sorted by vy."""
-    runs: list[tuple[float, float]] = []
-    start: float | None = None
-    last = 0.0
-    for vy, outcome in points:
-        if outcome == STABLE:
-            if start is None:
-                start = vy
-            last = vy
-        elif start is not None:
-            runs.append((start, last))
-            start = None
-    if start is not None:
-        runs.append((start, last))
-    return runs
-
-
-def segments(
-    points: Sequence[tuple[float, str]],
-    vy_range: tuple[float, float],
-    edge: float | None,
-    include_excluded: bool = True,
-) -> list[tuple[float, float, str]]:
-    """Cut a range into (from, to, outcome) from evaluated points (see SlopeBoundary)."""
-    lo, hi = vy_range
-    out: list[tuple[float, float, str]] = []
-    pts = list(points)
-    start = lo
-    if include_excluded and edge is not None and edge > lo:
-        out.append((lo, min(edge, hi), EXCLUDED))
-        start = min(edge, hi)
-        pts = [(v, o) for v, o in pts if v >= edge or o != EXCLUDED]
-    pts = [(v, o) for v, o in pts if v >= start]
-    if not pts:
-        return out
-    current = pts[0][1]
-    for (v0, o0), (v1, o1) in zip(pts, pts[1:], strict=False):
-        if o1 != o0:
-            cut = 0.5 * (v0 + v1)
-            out.append((start, cut, current))
-            start, current = cut, o1
-    out.append((start, hi, current))
-    return [s for s in out if s[1] > s[0]]
-
 
 # ------------------------------------------------------------------------------- search
-def _index_range(lo: float, hi: float, resolution: float) -> tuple[int, int]:
-    eps = 1e-9
-    return math.ceil(lo / resolution - eps), math.floor(hi / resolution + eps)
-
-
 def search_indices(
     lo_index: int,
     hi_index: int,
@@ -291,119 +121,6 @@ def _next_round(known: dict[int, str], excluded: Callable[[int], bool]) -> list[
             known[m] = EXCLUDED
 
 
-def _summarise(
-    slope_deg: float,
-    known: Mapping[int, str],
-    resolution: float,
-    vy_range: tuple[float, float],
-    vz: float,
-) -> SlopeBoundary:
-    order = sorted(known)
-    speed = {i: lattice_speed(i, resolution) for i in order}
-    transitions = []
-    for a, b in zip(order, order[1:], strict=False):
-        if (known[a] == STABLE) != (known[b] == STABLE):
-            transitions.append(
-                Transition(
-                    vy_mps=round(0.5 * (speed[a] + speed[b]), _DECIMALS + 1),
-                    vy_below_mps=speed[a],
-                    vy_above_mps=speed[b],
-                    below=known[a],
-                    above=known[b],
-                )
-            )
-    vy_min = vy_max = None
-    min_by = max_by = None
-    if known.get(0) == STABLE:
-        pos = order.index(0)
-        j = pos
-        while j > 0 and known[order[j - 1]] == STABLE:
-            j -= 1
-        k = pos
-        while k < len(order) - 1 and known[order[k + 1]] == STABLE:
-            k += 1
-        vy_min, vy_max = speed[order[j]], speed[order[k]]
-        min_by = (
-            "range" if j == 0 else (EXCLUDED if known[order[j - 1]] == EXCLUDED else "transition")
-        )
-        max_by = "range" if k == len(order) - 1 else "transition"
-    points = tuple((speed[i], known[i]) for i in order if known[i] != EXCLUDED)
-    return SlopeBoundary(
-        slope_deg=float(slope_deg),
-        vy_min_mps=vy_min,
-        vy_max_mps=vy_max,
-        min_limited_by=min_by,
-        max_limited_by=max_by,
-        transitions=tuple(transitions),
-        points=points,
-        excluded_below_mps=exclusion_edge(slope_deg, vz),
-        upslope_trend_mps=upslope_trend_vy(slope_deg, vz),
-        vy_range_mps=(float(vy_range[0]), float(vy_range[1])),
-    )
-
-
-@dataclass(frozen=True, slots=True)
-class SearchSpec:
-    """The lattice and the rules of one search (validated).
-
-    Attributes:
-        vy_range: (lowest, highest) speed [m/s].
-        resolution: Lattice step [m/s].
-        scan: Scan step [m/s] (rounded to a whole number of lattice steps; at most the
-            range's width).
-        vz: Descent speed [m/s] (for the excluded region).
-        simulate_excluded: Simulate excluded points instead of leaving them out.
-    """
-
-    vy_range: tuple[float, float] = VY_RANGE_MPS
-    resolution: float = RESOLUTION_MPS
-    scan: float = SCAN_MPS
-    vz: float = 1.5
-    simulate_excluded: bool = False
-
-    def __post_init__(self) -> None:
-        lo, hi = (float(v) for v in self.vy_range)
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ParameterError(
-                "--vy-range", f"must be MIN:MAX with MIN < MAX [m/s], got {lo:g}:{hi:g}"
-            )
-        if not (math.isfinite(self.resolution) and self.resolution > 0.0):
-            raise ParameterError(
-                "--resolution", f"must be > 0 [m/s], got {self.resolution!r} (e.g. 0.001)"
-            )
-        if (hi - lo) / self.resolution > MAX_LATTICE_POINTS:
-            raise ParameterError(
-                "--resolution",
-                f"{self.resolution:g} m/s gives {(hi - lo) / self.resolution:.3g} lattice "
-                f"points over {lo:g}:{hi:g} m/s; allowed at most {MAX_LATTICE_POINTS}",
-            )
-        if not (math.isfinite(self.scan) and self.scan >= self.resolution):
-            raise ParameterError(
-                "--scan",
-                f"must be >= the resolution {self.resolution:g} [m/s], got {self.scan!r}",
-            )
-        # A scan step wider than the range scans its two ends.
-        object.__setattr__(self, "scan", min(float(self.scan), hi - lo))
-        if not (math.isfinite(self.vz) and self.vz >= 0.0):
-            raise ParameterError("--vz", f"must be a descent speed >= 0 [m/s], got {self.vz!r}")
-        object.__setattr__(self, "vy_range", (lo, hi))
-
-    @property
-    def scan_step(self) -> int:
-        """Scan step in lattice steps."""
-        return max(1, round(self.scan / self.resolution))
-
-    def indices(self) -> tuple[int, int]:
-        """First and last lattice index of the range."""
-        return _index_range(*self.vy_range, self.resolution)
-
-    def excluded_index(self, slope_deg: float) -> Callable[[int], bool]:
-        """Whether a lattice index is left out at this slope."""
-        if self.simulate_excluded:
-            return lambda _i: False
-        return lambda i: is_excluded(slope_deg, lattice_speed(i, self.resolution), self.vz)
-
-
 def find_transitions(
     outcome: Callable[[float], bool | str],
     *,
@@ -433,7 +150,7 @@ def find_transitions(
             ask = core.send({i: classify(lattice_speed(i, spec.resolution)) for i in ask})
     except StopIteration as stop:
         known = stop.value
-    return _summarise(slope_deg, known, spec.resolution, spec.vy_range, spec.vz)
+    return summarise(slope_deg, known, spec.resolution, spec.vy_range, spec.vz)
 
 
 def slope_search(
@@ -457,7 +174,7 @@ def slope_search(
             ask = core.send(outcomes)
     except StopIteration as stop:
         known = stop.value
-    return _summarise(slope_deg, known, spec.resolution, spec.vy_range, spec.vz), results
+    return summarise(slope_deg, known, spec.resolution, spec.vy_range, spec.vz), results
 
 
 #: Tiers of the map search: slopes ``0, TIER_SPACING, 2 TIER_SPACING, ...`` (and the last) are
@@ -681,255 +398,13 @@ def map_search(
             known[i][k] = got[task.key].outcome
         asks = _next_map_round(known, excluded, tiers, guided)
     boundaries = [
-        _summarise(s, known[i], spec.resolution, spec.vy_range, spec.vz)
+        summarise(s, known[i], spec.resolution, spec.vy_range, spec.vz)
         for i, s in enumerate(slopes_deg)
     ]
     return boundaries, results
 
 
-# --------------------------------------------------------------------------- the table
-@dataclass(frozen=True, slots=True)
-class BoundaryResult:
-    """The boundary table: one :class:`SlopeBoundary` per slope, with how it was made.
-
-    Attributes:
-        boundaries: By increasing slope.
-        settings: The search's inputs (vehicle, physics, gear, vz, lattice, ...).
-        family: Family key of the tasks (to find the rows in a store).
-        stats: What the sweep ran and reused.
-    """
-
-    boundaries: tuple[SlopeBoundary, ...]
-    settings: dict[str, Any]
-    family: str
-    stats: RunStats = field(default_factory=RunStats)
-
-    def at(self, slope_deg: float) -> SlopeBoundary:
-        """The boundary at one of the searched slopes."""
-        for b in self.boundaries:
-            if math.isclose(b.slope_deg, slope_deg, abs_tol=1e-9):
-                return b
-        raise ParameterError(
-            "slope_deg",
-            f"{slope_deg!r} was not searched (slopes: {[b.slope_deg for b in self.boundaries]})",
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: ``boundaries``, ``settings``, ``family`` and ``run``."""
-        return {
-            "boundaries": [b.to_dict() for b in self.boundaries],
-            "settings": self.settings,
-            "family": self.family,
-            "run": self.stats.to_dict(),
-        }
-
-    def to_json(self, path: str | Path | None = None) -> str:
-        """The JSON text (written to ``path`` if given)."""
-        text = json.dumps(self.to_dict(), indent=1)
-        if path is not None:
-            Path(path).write_text(text + "\n")
-        return text
-
-    def table_rows(self) -> list[dict[str, Any]]:
-        """One flat row per slope (the CSV's)."""
-        rows = []
-        for b in self.boundaries:
-            rows.append(
-                {
-                    "slope_deg": b.slope_deg,
-                    "vy_min_mps": b.vy_min_mps,
-                    "vy_max_mps": b.vy_max_mps,
-                    "min_limited_by": b.min_limited_by,
-                    "max_limited_by": b.max_limited_by,
-                    "excluded_below_mps": b.excluded_below_mps,
-                    "upslope_trend_mps": b.upslope_trend_mps,
-                    "transitions": len(b.transitions),
-                    "transition_speeds_mps": " ".join(
-                        f"{t.vy_mps:.6g}:{t.below}>{t.above}" for t in b.transitions
-                    ),
-                    "evaluations": b.evaluations,
-                }
-            )
-        return rows
-
-    def to_csv(self, path: str | Path | None = None) -> str:
-        """The table as CSV (written to ``path`` if given)."""
-        rows = self.table_rows()
-        buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["slope_deg"])
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: "" if v is None else v for k, v in row.items()})
-        text = buf.getvalue()
-        if path is not None:
-            Path(path).write_text(text)
-        return text
-
-    def format_table(self) -> str:
-        """A plain-text table."""
-
-        def num(v: float | None) -> str:
-            return "-" if v is None else f"{v:+.3f}"
-
-        lines = [
-            f"{'slope':>6} {'vy_min':>9} {'by':>10} {'vy_max':>9} {'by':>10} "
-            f"{'excl.edge':>9} {'trend':>7}  other transitions [m/s]"
-        ]
-        for b in self.boundaries:
-            inner = {b.vy_min_mps, b.vy_max_mps}
-            others = [
-                f"{t.vy_mps:+.3f} ({t.below}>{t.above})"
-                for t in b.transitions
-                if t.vy_below_mps not in inner and t.vy_above_mps not in inner
-            ]
-            lines.append(
-                f"{b.slope_deg:6.2f} {num(b.vy_min_mps):>9} {b.min_limited_by or '-':>10} "
-                f"{num(b.vy_max_mps):>9} {b.max_limited_by or '-':>10} "
-                f"{num(b.excluded_below_mps):>9} {b.upslope_trend_mps:7.3f}  "
-                + (", ".join(others) or "-")
-            )
-        return "\n".join(lines)
-
-    def to_dataframe(self, what: str = "slopes") -> Any:
-        """The table as a :class:`pandas.DataFrame` (``pip install 'uavland[data]'``).
-
-        Args:
-            what: ``"slopes"``: one row per slope, the columns of :meth:`to_csv`
-                (:meth:`table_rows`; a missing end is NaN); ``"points"``: one row per
-                evaluated point (``slope_deg``, ``vy_mps``, ``outcome``); ``"transitions"``:
-                one row per transition (``slope_deg``, ``vy_mps``, ``vy_below_mps``,
-                ``vy_above_mps``, ``below``, ``above``). ``attrs["settings"]`` holds the
-                search's inputs.
-
-        Raises:
-            ParameterError: Another ``what``, or pandas is not installed.
-        """
-        from uavland._optional import import_pandas
-
-        pd = import_pandas("BoundaryResult.to_dataframe")
-        if what == "slopes":
-            columns = [
-                "slope_deg",
-                "vy_min_mps",
-                "vy_max_mps",
-                "min_limited_by",
-                "max_limited_by",
-                "excluded_below_mps",
-                "upslope_trend_mps",
-                "transitions",
-                "transition_speeds_mps",
-                "evaluations",
-            ]
-            rows: list[dict[str, Any]] = self.table_rows()
-        elif what == "points":
-            columns = ["slope_deg", "vy_mps", "outcome"]
-            rows = [
-                {"slope_deg": b.slope_deg, "vy_mps": v, "outcome": o}
-                for b in self.boundaries
-                for v, o in b.points
-            ]
-        elif what == "transitions":
-            columns = ["slope_deg", "vy_mps", "vy_below_mps", "vy_above_mps", "below", "above"]
-            rows = [
-                {"slope_deg": b.slope_deg, **t.to_dict()}
-                for b in self.boundaries
-                for t in b.transitions
-            ]
-        else:
-            raise ParameterError(
-                "what", f"must be 'slopes', 'points' or 'transitions', got {what!r}"
-            )
-        frame = pd.DataFrame(rows) if rows else pd.DataFrame(columns=columns)
-        for name in ("vy_min_mps", "vy_max_mps", "excluded_below_mps"):
-            if name in frame:
-                frame[name] = frame[name].astype(float)
-        frame.attrs["settings"] = dict(self.settings)
-        return frame
-
-    def plot(self, path: str | Path | None = None, **kwargs: Any) -> Any:
-        """The Figure 10 plot, a :class:`matplotlib.figure.Figure` (saved to ``path`` if given).
-
-        The keywords are :func:`uavland.sweep.plot.plot_boundary`'s (``ax``, ``axes``,
-        ``paper``, ``vy_lim``, ``dpi``, ...).
-        """
-        from uavland.sweep.plot import plot_boundary
-
-        return plot_boundary(self, path, **kwargs)
-
-    def envelope(self) -> Any:
-        """The :class:`~uavland.sweep.envelope.LandingEnvelope` of this table."""
-        from uavland.sweep.envelope import LandingEnvelope
-
-        return LandingEnvelope.from_boundary(self)
-
-
 # ---------------------------------------------------------------------------- the API
-def slopes_from_spec(text: str) -> list[float]:
-    """Slopes of ``START:STOP:STEP`` [deg], STOP included (e.g. ``0:20:0.5``), or ``A,B,C``."""
-    text = str(text).strip()
-    try:
-        if ":" in text:
-            parts = [float(p) for p in text.split(":")]
-            if len(parts) == 2:
-                parts.append(1.0)
-            if len(parts) != 3:
-                raise ValueError
-            start, stop, step = parts
-        else:
-            values = [float(p) for p in text.split(",") if p.strip()]
-            if not values:
-                raise ValueError
-    except ValueError:
-        raise ParameterError(
-            "--slopes", f"must be START:STOP:STEP or A,B,C in degrees, got {text!r}"
-        ) from None
-    if ":" not in text:
-        return check_slopes(values)  # its own message: which slope, and the range allowed
-    if not (math.isfinite(step) and step > 0.0) or not (math.isfinite(start) and stop >= start):
-        raise ParameterError(
-            "--slopes", f"needs STEP > 0 and STOP >= START [deg], got {text!r} (e.g. 0:20:0.5)"
-        )
-    n = math.floor((stop - start) / step + 1e-9)
-    if n > 100_000:
-        raise ParameterError("--slopes", f"gives {n + 1} slopes; allowed at most 100001")
-    return check_slopes([round(start + i * step, 9) + 0.0 for i in range(n + 1)])
-
-
-def slope_list(slopes_deg: ArrayLike | None) -> list[float]:
-    """Validated slopes from any sequence (None: the paper's)."""
-    if slopes_deg is None:
-        return list(PAPER_SLOPES_DEG)
-    return check_slopes(np.atleast_1d(np.asarray(slopes_deg, dtype=float)).tolist())
-
-
-def check_slopes(slopes: Iterable[float]) -> list[float]:
-    """Validate slopes: finite, 0 <= slope < 90 [deg], no repeats; sorted."""
-    out = []
-    for s in slopes:
-        s = float(s)
-        if not (math.isfinite(s) and 0.0 <= s < 90.0):
-            raise ParameterError(
-                "--slopes",
-                f"each slope must be in [0, 90) deg (the map uses the symmetry of +-alpha), "
-                f"got {s!r}",
-            )
-        out.append(s + 0.0)
-    if not out:
-        raise ParameterError("--slopes", "needs at least one slope")
-    if len(set(out)) != len(out):
-        raise ParameterError("--slopes", f"has repeated slopes: {out}")
-    return sorted(out)
-
-
-def range_from_spec(text: str, name: str = "--vy-range") -> tuple[float, float]:
-    """``MIN:MAX`` [m/s] as a pair."""
-    try:
-        lo, hi = (float(p) for p in str(text).split(":"))
-    except ValueError:
-        raise ParameterError(name, f"must be MIN:MAX in m/s, got {text!r} (e.g. -15:15)") from None
-    return lo, hi
-
-
 def prototype_task(
     *,
     vehicle: Vehicle | VehicleParams | Mapping[str, Any] | None = None,

@@ -31,13 +31,16 @@ from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uavland._version import __version__
 from uavland.errors import ParameterError
-from uavland.sweep.boundary import BoundaryResult, stable_runs
 from uavland.sweep.landing import exclusion_edge, is_excluded
+from uavland.sweep.lattice import stable_runs
 from uavland.sweep.store import ResultStore
+
+if TYPE_CHECKING:
+    from uavland.sweep.results import BoundaryResult
 
 #: The file format's name and version.
 FORMAT = "uavland.landing-envelope"

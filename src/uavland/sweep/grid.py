@@ -1,33 +1,18 @@
-"""Full maps: every (slope, vy) cell of a grid, and Monte Carlo over uncertain parameters.
+"""Full maps: every (slope, vy) cell of a grid.
 
 :func:`stability_grid` simulates every cell (a map for a figure, at the grid's resolution; the
-boundary search is the way to a boundary at 1 mm/s). :func:`stability_probability` goes
-beyond the paper: it draws ``samples`` sets of uncertain parameters (friction, mass, descent
-speed, or any physics or vehicle field) and gives, per cell, the probability of a stable
-landing with a 95 % Wilson interval.
-
-Monte Carlo rules:
-
-* **Common random numbers**: the same ``samples`` parameter sets are used in every cell, so
-  the map varies smoothly and two cells are compared on equal terms; they are drawn from
-  ``numpy.random.default_rng(seed)``, in the order the parameters are given, so a rerun
-  draws the same sets and resumes from the store.
-* ``friction.mu_s`` (alias ``mu_s``) scales ``mu_m`` with it, which keeps the Stribeck
-  curve's shape (``mu_m / mu_s``); ``mass`` is ``vehicle.fuselage_mass`` (the payload and
-  batteries are lumped there); ``vz`` is the descent speed.
-* Per cell the probability is over the samples that were simulated and did not fail:
-  samples whose point is excluded at their own vz, and ``error``/``timeout`` results, are
-  counted apart (``n_excluded``, ``n_failed``).
+boundary search is the way to a boundary at 1 mm/s) and returns a :class:`GridResult`. The
+grid's speeds (:func:`grid_speeds`), its cells and the limit on a map's size are shared with
+the Monte Carlo maps of :mod:`uavland.sweep.montecarlo`.
 """
 
 from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -37,34 +22,18 @@ from numpy.typing import ArrayLike, NDArray
 from uavland.errors import ParameterError
 from uavland.physics import Physics
 from uavland.simulation import DEFAULT_DT
-from uavland.sweep.boundary import (
-    EXCLUDED,
-    SlopeBoundary,
-    _Session,
-    _settings,
-    _summarise,
-    prototype_task,
-    slope_list,
-)
+from uavland.sweep.boundary import _Session, _settings, prototype_task
 from uavland.sweep.executors import SweepExecutor
-from uavland.sweep.landing import DURATION_S, FAILED, SETTLE_SPEED, SETTLE_TIME_S, STABLE
+from uavland.sweep.landing import DURATION_S, SETTLE_SPEED, SETTLE_TIME_S, STABLE
 from uavland.sweep.landing import is_excluded as _is_excluded
+from uavland.sweep.lattice import EXCLUDED, SearchSpec, slope_list
 from uavland.sweep.progress import Progress
+from uavland.sweep.results import SlopeBoundary, summarise
 from uavland.sweep.runner import DEFAULT_TIMEOUT_S, RunStats
 from uavland.sweep.store import ResultStore
-from uavland.sweep.tasks import (
-    LandingTask,
-    Task,
-    canonical_json,
-    physics_dict,
-    physics_from_dict,
-    vehicle_params_dict,
-)
+from uavland.sweep.tasks import LandingTask, Task
 from uavland.vehicle.model import Vehicle
 from uavland.vehicle.params import VehicleParams
-
-#: z value of a 95 % two-sided interval.
-Z95 = 1.959963984540054
 
 
 def speeds_from(values: ArrayLike) -> list[float]:
@@ -87,7 +56,6 @@ def grid_speeds(lo: float, hi: float, step: float) -> list[float]:
     return speeds_from([lo + i * step for i in range(n + 1)])
 
 
-# ---------------------------------------------------------------------------------- grid
 @dataclass(frozen=True, slots=True)
 class GridResult:
     """Outcomes of every cell.
@@ -125,7 +93,7 @@ class GridResult:
         for s, row in zip(self.slopes_deg, self.outcomes, strict=True):
             # index the grid's speeds as lattice points of its own step
             known = {int(round(v / step)): o for v, o in zip(vys, row, strict=True)}
-            out.append(_summarise(s, known, step, (vys[0], vys[-1]), vz))
+            out.append(summarise(s, known, step, (vys[0], vys[-1]), vz))
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -288,426 +256,17 @@ def stability_grid(
 
 
 def _settings_plain(proto: Task, vz: float, simulate_excluded: bool, where: str) -> dict[str, Any]:
-    from uavland.sweep.boundary import SearchSpec
-
     s = _settings(proto, SearchSpec(vz=vz, simulate_excluded=simulate_excluded), where)
     for k in ("vy_range_mps", "resolution_mps", "scan_mps"):
         s.pop(k, None)
     return s
 
 
-# ---------------------------------------------------------------------------- Monte Carlo
-@dataclass(frozen=True, slots=True)
-class Uniform:
-    """Uniform on [low, high]."""
-
-    low: float
-    high: float
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low <= self.high):
-            raise ParameterError("uniform", f"needs finite LOW <= HIGH, got {self.low}:{self.high}")
-
-    def sample(self, rng: np.random.Generator, n: int) -> NDArray[np.float64]:
-        """Draw n values."""
-        return rng.uniform(self.low, self.high, n)
-
-    def describe(self) -> str:
-        """Text form (as parsed)."""
-        return f"uniform:{self.low:g}:{self.high:g}"
-
-
-@dataclass(frozen=True, slots=True)
-class Normal:
-    """Normal (mean, std), truncated to [low, high] by redrawing."""
-
-    mean: float
-    std: float
-    low: float = -math.inf
-    high: float = math.inf
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.mean) and math.isfinite(self.std) and self.std >= 0.0):
-            raise ParameterError("normal", f"needs a finite MEAN and STD >= 0, got {self.std!r}")
-        if not self.low < self.high or not self.low <= self.mean <= self.high:
-            raise ParameterError(
-                "normal", f"needs LOW < HIGH around the mean, got {self.low}:{self.high}"
-            )
-
-    def sample(self, rng: np.random.Generator, n: int) -> NDArray[np.float64]:
-        """Draw n values (redrawn outside [low, high])."""
-        out = rng.normal(self.mean, self.std, n)
-        for _ in range(1000):
-            bad = (out < self.low) | (out > self.high)
-            if not bad.any():
-                break
-            out[bad] = rng.normal(self.mean, self.std, int(bad.sum()))
-        return np.clip(out, self.low, self.high)
-
-    def describe(self) -> str:
-        """Text form (as parsed)."""
-        tail = (
-            "" if math.isinf(self.low) and math.isinf(self.high) else f":{self.low:g}:{self.high:g}"
-        )
-        return f"normal:{self.mean:g}:{self.std:g}{tail}"
-
-
-Distribution = Uniform | Normal
-#: Short names of uncertain parameters.
-ALIASES = {"mu_s": "friction.mu_s", "mass": "vehicle.fuselage_mass", "vz": "vz"}
-_PHYSICS_GROUPS = ("contact", "friction", "absorber", "servo")
-
-
-def parse_distribution(text: str, name: str = "--uncertain") -> Distribution:
-    """``uniform:LOW:HIGH`` or ``normal:MEAN:STD[:LOW:HIGH]``."""
-    parts = str(text).split(":")
-    try:
-        kind, values = parts[0].lower(), [float(p) for p in parts[1:]]
-        if kind == "uniform" and len(values) == 2:
-            return Uniform(*values)
-        if kind == "normal" and len(values) in (2, 4):
-            return Normal(*values)
-    except (ValueError, ParameterError) as exc:
-        raise ParameterError(name, f"bad distribution {text!r}: {exc}") from None
-    raise ParameterError(
-        name, f"must be uniform:LOW:HIGH or normal:MEAN:STD[:LOW:HIGH], got {text!r}"
-    )
-
-
-def parse_uncertain(items: Sequence[str]) -> dict[str, Distribution]:
-    """``NAME=DIST`` items (``--uncertain mu_s=uniform:0.6:1.0``) as a dict."""
-    out: dict[str, Distribution] = {}
-    for item in items:
-        name, sep, dist = str(item).partition("=")
-        if not sep or not name.strip():
-            raise ParameterError("--uncertain", f"must be NAME=DISTRIBUTION, got {item!r}")
-        out[name.strip()] = parse_distribution(dist)
-    return out
-
-
-def _path(name: str) -> str:
-    path = ALIASES.get(name, name)
-    head, _, tail = path.partition(".")
-    if path == "vz":
-        return path
-    if head == "vehicle" and tail in VehicleParams.__dataclass_fields__:
-        return path
-    if head in _PHYSICS_GROUPS and tail:
-        return path
-    if head in ("gravity", "max_speed") and not tail:
-        return path
-    raise ParameterError(
-        "--uncertain",
-        f"unknown parameter {name!r}: use mu_s, mass, vz, a physics field such as "
-        "contact.damping, or vehicle.FIELD",
-    )
-
-
-def apply_parameters(
-    physics: Mapping[str, Any], vehicle: Mapping[str, Any], vz: float, values: Mapping[str, float]
-) -> tuple[dict[str, Any], dict[str, Any], float]:
-    """Physics dict, vehicle dict and vz with some parameters set (validated)."""
-    ph = json.loads(json.dumps(physics))
-    ve = dict(vehicle)
-    for name, value in values.items():
-        path = _path(name)
-        head, _, tail = path.partition(".")
-        if path == "vz":
-            vz = float(value)
-        elif head == "vehicle":
-            ve[tail] = float(value)
-        elif not tail:
-            ph[head] = float(value)
-        else:
-            if tail == "mu_s" and head == "friction":
-                old = float(ph["friction"]["mu_s"])
-                if old > 0.0:
-                    ph["friction"]["mu_m"] = float(ph["friction"]["mu_m"]) * float(value) / old
-            if tail not in ph[head]:
-                raise ParameterError("--uncertain", f"{head} has no field {tail!r}")
-            ph[head][tail] = float(value)
-    # Validate now (a bad draw is an input error, not a failed simulation).
-    physics_from_dict(ph)
-    VehicleParams.from_dict(ve)
-    if not (math.isfinite(vz) and vz >= 0.0):
-        raise ParameterError("vz", f"must be a descent speed >= 0 [m/s], got {vz!r}")
-    return ph, ve, vz
-
-
-def wilson_interval(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """The Wilson score interval of a proportion k / n (nan for n = 0)."""
-    if n == 0:
-        return math.nan, math.nan
-    p = k / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
-
-
-@dataclass(frozen=True, slots=True)
-class ProbabilityMap:
-    """Probability of a stable landing per cell, over sampled parameters.
-
-    Attributes:
-        slopes_deg: Rows [deg].
-        vys_mps: Columns [m/s].
-        samples: The parameter sets, one dict per sample (name -> value).
-        n_stable: Stable samples per cell.
-        n_valid: Samples simulated without failing per cell (the denominator).
-        n_excluded: Samples excluded at their own vz per cell.
-        n_failed: Samples that failed (error, timeout) per cell.
-        settings: The inputs (with the distributions and the seed).
-        stats: What the sweep ran and reused.
-    """
-
-    slopes_deg: tuple[float, ...]
-    vys_mps: tuple[float, ...]
-    samples: tuple[dict[str, float], ...]
-    n_stable: NDArray[np.int64]
-    n_valid: NDArray[np.int64]
-    n_excluded: NDArray[np.int64]
-    n_failed: NDArray[np.int64]
-    settings: dict[str, Any]
-    stats: RunStats = field(default_factory=RunStats)
-
-    @property
-    def probability(self) -> NDArray[np.float64]:
-        """P(stable) per cell (nan where no sample counts)."""
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(self.n_valid > 0, self.n_stable / np.maximum(self.n_valid, 1), np.nan)
-
-    def interval(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """95 % Wilson interval per cell (low, high)."""
-        lo = np.full(self.n_stable.shape, np.nan)
-        hi = np.full(self.n_stable.shape, np.nan)
-        for idx in np.ndindex(self.n_stable.shape):
-            lo[idx], hi[idx] = wilson_interval(int(self.n_stable[idx]), int(self.n_valid[idx]))
-        return lo, hi
-
-    def cells(self) -> list[dict[str, Any]]:
-        """One dict per cell."""
-        p = self.probability
-        lo, hi = self.interval()
-        out = []
-        for i, s in enumerate(self.slopes_deg):
-            for j, v in enumerate(self.vys_mps):
-                out.append(
-                    {
-                        "slope_deg": s,
-                        "vy_mps": v,
-                        "p_stable": None if math.isnan(p[i, j]) else float(p[i, j]),
-                        "ci95_low": None if math.isnan(lo[i, j]) else float(lo[i, j]),
-                        "ci95_high": None if math.isnan(hi[i, j]) else float(hi[i, j]),
-                        "n_stable": int(self.n_stable[i, j]),
-                        "n_valid": int(self.n_valid[i, j]),
-                        "n_excluded": int(self.n_excluded[i, j]),
-                        "n_failed": int(self.n_failed[i, j]),
-                    }
-                )
-        return out
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready."""
-        return {
-            "cells": self.cells(),
-            "slopes_deg": list(self.slopes_deg),
-            "vys_mps": list(self.vys_mps),
-            "samples": list(self.samples),
-            "settings": self.settings,
-            "run": self.stats.to_dict(),
-        }
-
-    def to_csv(self, path: str | Path | None = None) -> str:
-        """One row per cell."""
-        rows = self.cells()
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=list(rows[0]))
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: "" if v is None else v for k, v in r.items()})
-        text = buf.getvalue()
-        if path is not None:
-            Path(path).write_text(text)
-        return text
-
-    def to_dataframe(self) -> Any:
-        """One row per cell, as :meth:`cells` and :meth:`to_csv`, as a :class:`pandas.DataFrame`.
-
-        Columns ``slope_deg``, ``vy_mps``, ``p_stable``, ``ci95_low``, ``ci95_high`` (NaN where
-        no sample counts), ``n_stable``, ``n_valid``, ``n_excluded``, ``n_failed``;
-        ``attrs["settings"]`` holds the inputs and ``attrs["samples"]`` the parameter sets
-        (``pip install 'uavland[data]'``).
-
-        Raises:
-            ParameterError: pandas is not installed.
-        """
-        from uavland._optional import import_pandas
-
-        pd = import_pandas("ProbabilityMap.to_dataframe")
-        frame = pd.DataFrame(self.cells())
-        for name in ("p_stable", "ci95_low", "ci95_high"):
-            frame[name] = frame[name].astype(float)
-        frame.attrs["settings"] = dict(self.settings)
-        frame.attrs["samples"] = [dict(s) for s in self.samples]
-        return frame
-
-    def plot(self, path: str | Path | None = None, **kwargs: Any) -> Any:
-        """P(stable) at each cell, a :class:`matplotlib.figure.Figure` (saved to ``path``).
-
-        The keywords are :func:`uavland.sweep.plot.plot_probability`'s.
-        """
-        from uavland.sweep.plot import plot_probability
-
-        return plot_probability(self, path, **kwargs)
-
-
-def stability_probability(
-    vehicle: Vehicle | VehicleParams | Mapping[str, Any] | None = None,
-    slopes_deg: ArrayLike | None = None,
-    vys_mps: ArrayLike | None = None,
-    *,
-    uncertain: Mapping[str, Distribution | str],
-    samples: int = 32,
-    seed: int = 0,
-    vz: float = 1.5,
-    gear: str = "adaptive",
-    physics: Physics | Mapping[str, Any] | None = None,
-    dt: float = DEFAULT_DT,
-    duration: float = DURATION_S,
-    settle_speed: float = SETTLE_SPEED,
-    settle_time: float = SETTLE_TIME_S,
-    simulate_excluded: bool = False,
-    executor: str | SweepExecutor = "processes",
-    workers: int | None = None,
-    scheduler: str | None = None,
-    db: str | Path | ResultStore | None = None,
-    retry_failed: bool = False,
-    timeout: float | None = DEFAULT_TIMEOUT_S,
-    progress: bool | Progress | None = None,
-) -> ProbabilityMap:
-    """Monte Carlo over uncertain parameters: P(stable landing) per (slope, vy) cell.
-
-    Args:
-        vehicle: The vehicle (default the paper's UAV).
-        slopes_deg: Rows [deg] (default 0 to 20 by 5).
-        vys_mps: Columns [m/s] (default -15 to 15 by 1).
-        uncertain: Parameter name -> distribution (a :class:`Uniform`, a :class:`Normal` or
-            its text, e.g. ``"uniform:0.6:1.0"``); names: ``mu_s``, ``mass``, ``vz``, a
-            physics field (``contact.damping``) or ``vehicle.FIELD``.
-        samples: Parameter sets drawn (the same in every cell).
-        seed: Seed of the draws.
-        vz: Nominal descent speed [m/s] (when ``vz`` is not uncertain).
-        gear: As for :func:`~uavland.sweep.boundary.stability_boundary`, as are the rest.
-        physics: Nominal physics.
-        dt: Time step [s].
-        duration: Longest simulated time [s].
-        settle_speed: Early-stop speed [m/s or rad/s].
-        settle_time: Early-stop time [s].
-        simulate_excluded: Simulate excluded points.
-        executor: Executor name or object.
-        workers: Worker count.
-        scheduler: Dask scheduler address.
-        db: Results store.
-        retry_failed: Retry stored failures once.
-        timeout: Wall-clock budget of one simulation [s].
-        progress: Progress bar.
-    """
-    if isinstance(samples, bool) or int(samples) < 1:
-        raise ParameterError("--samples", f"must be an integer >= 1, got {samples!r}")
-    if not uncertain:
-        raise ParameterError("--uncertain", "needs at least one NAME=DISTRIBUTION")
-    dists = {
-        name: parse_distribution(d) if isinstance(d, str) else d for name, d in uncertain.items()
-    }
-    for name in dists:
-        _path(name)
-    slopes = slope_list(range(0, 21, 5) if slopes_deg is None else slopes_deg)
-    vys = speeds_from(grid_speeds(-15.0, 15.0, 1.0) if vys_mps is None else vys_mps)
-    check_simulation_count(
-        len(slopes) * len(vys) * int(samples),
-        "--samples",
-        f"{len(slopes)} slopes x {len(vys)} speeds x {int(samples)} samples",
-    )
-    rng = np.random.default_rng(int(seed))
-    draws = {name: d.sample(rng, int(samples)) for name, d in dists.items()}
-    base = prototype_task(
-        vehicle=vehicle,
-        physics=physics,
-        gear=gear,
-        vz=vz,
-        dt=dt,
-        duration=duration,
-        settle_speed=settle_speed,
-        settle_time=settle_time,
-    )
-    assert isinstance(base, LandingTask)
-    ph0, ve0 = physics_dict(physics), vehicle_params_dict(vehicle)
-    parameter_sets: list[dict[str, float]] = []
-    protos: list[LandingTask] = []
-    for k in range(int(samples)):
-        values = {name: float(v[k]) for name, v in draws.items()}
-        ph, ve, vz_k = apply_parameters(ph0, ve0, vz, values)
-        parameter_sets.append(values)
-        protos.append(
-            replace(base, vz=vz_k, physics_json=canonical_json(ph), vehicle_json=canonical_json(ve))
-        )
-    cells: dict[tuple[int, int, int], Task | None] = {}
-    for k, proto in enumerate(protos):
-        for (i, j), task in _cells(proto, slopes, vys, proto.vz, simulate_excluded).items():
-            cells[i, j, k] = task
-    with _Session(executor, workers, scheduler, db, timeout, retry_failed, progress) as session:
-        results = session.runner.map([t for t in cells.values() if t is not None])
-        stats = session.runner.stats
-        where = session.executor.describe()  # type: ignore[union-attr]
-    shape = (len(slopes), len(vys))
-    n_stable = np.zeros(shape, dtype=np.int64)
-    n_valid = np.zeros(shape, dtype=np.int64)
-    n_excl = np.zeros(shape, dtype=np.int64)
-    n_failed = np.zeros(shape, dtype=np.int64)
-    for (i, j, _k), task in cells.items():
-        if task is None:
-            n_excl[i, j] += 1
-            continue
-        outcome = results[task.key].outcome
-        if outcome in FAILED:
-            n_failed[i, j] += 1
-            continue
-        n_valid[i, j] += 1
-        n_stable[i, j] += outcome == STABLE
-    for counts in (n_stable, n_valid, n_excl, n_failed):
-        counts.setflags(write=False)
-    settings = {
-        **_settings_plain(base, vz, simulate_excluded, where),
-        "mode": "monte-carlo",
-        "uncertain": {name: d.describe() for name, d in dists.items()},
-        "samples": int(samples),
-        "seed": int(seed),
-    }
-    return ProbabilityMap(
-        slopes_deg=tuple(slopes),
-        vys_mps=tuple(vys),
-        samples=tuple(parameter_sets),
-        n_stable=n_stable,
-        n_valid=n_valid,
-        n_excluded=n_excl,
-        n_failed=n_failed,
-        settings=settings,
-        stats=stats,
-    )
-
-
 __all__ = [
-    "ALIASES",
+    "MAX_SIMULATIONS",
     "GridResult",
-    "Normal",
-    "ProbabilityMap",
-    "Uniform",
-    "apply_parameters",
+    "check_simulation_count",
     "grid_speeds",
-    "parse_distribution",
-    "parse_uncertain",
+    "speeds_from",
     "stability_grid",
-    "stability_probability",
-    "wilson_interval",
 ]

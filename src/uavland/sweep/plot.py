@@ -33,13 +33,15 @@ import numpy as np
 
 from uavland._figures import DPI, panels, root_figure, save
 from uavland.errors import ParameterError
-from uavland.sweep.boundary import EXCLUDED, BoundaryResult, SlopeBoundary
+from uavland.sweep.lattice import EXCLUDED
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from uavland.sweep.grid import GridResult, ProbabilityMap
+    from uavland.sweep.grid import GridResult
+    from uavland.sweep.montecarlo import ProbabilityMap
+    from uavland.sweep.results import BoundaryResult, SlopeBoundary
 
 #: Colour of each outcome.
 COLOURS = {
@@ -547,7 +549,7 @@ def plot_probability(
     excluded at their own vz, or failed).
 
     Args:
-        pmap: The map (:func:`~uavland.sweep.grid.stability_probability`).
+        pmap: The map (:func:`~uavland.sweep.montecarlo.stability_probability`).
         path: Save the figure there (.png, .pdf, .svg).
         ax: Draw into these axes (the colour bar is added beside them).
         title: The title (default: the samples and the distributions).

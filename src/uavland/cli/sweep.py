@@ -1,4 +1,7 @@
-"""The ``uavland boundary`` and ``uavland envelope`` commands (registered by uavland.cli).
+"""The sweep commands: ``uavland boundary`` and ``uavland envelope``.
+
+The sweep machinery (:mod:`uavland.sweep`) is imported when one of them runs, not when the
+parser is built.
 
 ``uavland boundary --slopes START:STOP:STEP [--vy-range MIN:MAX] [--resolution MPS]
 [--db results.sqlite] [--executor processes|dask] [--scheduler ADDRESS] [--json]`` and more:
@@ -18,7 +21,14 @@ from pathlib import Path
 from typing import Any
 
 from uavland._outputs import check_output, plot_formats
-from uavland._status import EXIT_FAILED, EXIT_OK, EXIT_UNSAFE, emit_json, exit_status
+from uavland._status import (
+    EXIT_FAILED,
+    EXIT_OK,
+    EXIT_UNSAFE,
+    emit_json,
+    exit_status,
+)
+from uavland.cli._args import help_of
 from uavland.constants import DEFAULT_DT
 
 
@@ -54,7 +64,8 @@ def _positive(name: str, value: float | None, unit: str, allow_none: bool = Fals
 
 def _majority_boundaries(pmap: Any) -> list[dict[str, Any]]:
     """Boundaries of P(stable) >= 0.5 on the Monte Carlo grid."""
-    from uavland.sweep.boundary import EXCLUDED, _summarise
+    from uavland.sweep.lattice import EXCLUDED
+    from uavland.sweep.results import summarise
 
     vys = pmap.vys_mps
     step = min(b - a for a, b in zip(vys, vys[1:], strict=False)) if len(vys) > 1 else 1.0
@@ -69,7 +80,7 @@ def _majority_boundaries(pmap: Any) -> list[dict[str, Any]]:
                 outcome = "stable" if p[i, j] >= 0.5 else "overturned"
             known[int(round(v / step))] = outcome
         out.append(
-            _summarise(s, known, step, (vys[0], vys[-1]), float(pmap.settings["vz_mps"])).to_dict()
+            summarise(s, known, step, (vys[0], vys[-1]), float(pmap.settings["vz_mps"])).to_dict()
         )
     return out
 
@@ -90,13 +101,10 @@ def cmd_boundary(args: argparse.Namespace) -> int:
 
 def _boundary(args: argparse.Namespace) -> int:
     from uavland.errors import ParameterError
-    from uavland.sweep.boundary import range_from_spec, slopes_from_spec, stability_boundary
-    from uavland.sweep.grid import (
-        grid_speeds,
-        parse_uncertain,
-        stability_grid,
-        stability_probability,
-    )
+    from uavland.sweep.boundary import stability_boundary
+    from uavland.sweep.grid import grid_speeds, stability_grid
+    from uavland.sweep.lattice import range_from_spec, slopes_from_spec
+    from uavland.sweep.montecarlo import parse_uncertain, stability_probability
 
     quiet = args.quiet
     _logging(quiet)
@@ -343,8 +351,7 @@ def add_commands(sub: Any) -> None:
     e.add_argument("--vy", type=float, required=True, help="horizontal speed along +y [m/s]")
     e.add_argument("--json", action="store_true", help="print one JSON object")
     e.set_defaults(func=cmd_envelope_query)
-    p.set_defaults(func=_envelope_help(p))
-    _add_store_commands(sub)
+    p.set_defaults(func=help_of(p))
 
 
 def _accept_negative_ranges(parser: argparse.ArgumentParser) -> None:
@@ -357,106 +364,9 @@ def _accept_negative_ranges(parser: argparse.ArgumentParser) -> None:
         parser._negative_number_matcher = re.compile(r"^-\d+$|^-\d*\.\d+$|^-[\d.]+:[-\d.:]*$")
 
 
-def _envelope_help(parser: argparse.ArgumentParser) -> Any:
-    def show(args: argparse.Namespace) -> int:
-        parser.print_help()
-        return 2
-
-    return show
-
-
-def _add_store_commands(sub: Any) -> None:
-    """Register ``uavland store check FILE`` and ``uavland store repair FILE``."""
-    p = sub.add_parser("store", help="results store: check its health, repair a damaged one")
-    ssub = p.add_subparsers(dest="store_command", metavar="ACTION", parser_class=type(p))
-    c = ssub.add_parser(
-        "check",
-        help="rows, invalid rows, integrity and leases of a store, read-only "
-        "(exit 0 healthy, 1 problems found)",
-    )
-    c.add_argument("file", metavar="FILE", type=Path, help="results store (SQLite)")
-    c.add_argument("--json", action="store_true", help="print one JSON object")
-    c.set_defaults(func=cmd_store_check)
-    r = ssub.add_parser(
-        "repair",
-        help="save every readable valid row into a fresh store at FILE; the damaged original "
-        "is kept as FILE.corrupt-TIMESTAMP",
-    )
-    r.add_argument("file", metavar="FILE", type=Path, help="results store (SQLite)")
-    r.add_argument("--json", action="store_true", help="print one JSON object")
-    r.set_defaults(func=cmd_store_repair)
-    p.set_defaults(func=_envelope_help(p))
-
-
-def _by_reason(counts: dict[str, int]) -> str:
-    return ", ".join(f"{n} {reason}" for reason, n in sorted(counts.items()))
-
-
-def cmd_store_check(args: argparse.Namespace) -> int:
-    """``uavland store check FILE``: exit 0 when healthy, 1 when problems were found."""
-    import shlex
-
-    from uavland._status import EXIT_FAILED
-    from uavland.sweep.store import check_store
-
-    report = check_store(args.file)
-    if args.json:
-        emit_json(report.to_dict())
-        return EXIT_OK if report.healthy else EXIT_FAILED
-    if report.schema is None and report.healthy:
-        print(f"{report.path}: empty (no results yet; a sweep makes it a store)")
-        return EXIT_OK
-    invalid = sum(report.invalid.values())
-    print(f"{report.path}: uavland results store, schema {report.schema}")
-    rows = f"{report.read} read, {report.valid} valid, {invalid} invalid"
-    if invalid:
-        rows += f" ({_by_reason(report.invalid)})"
-    rows += f", {report.unreadable} unreadable rowids"
-    if report.table_rows is None:
-        rows += "; the table cannot say how many it holds"
-    elif report.table_rows != report.read:
-        rows += f"; the table says it holds {report.table_rows}"
-    print(f"  rows:      {rows}")
-    for i, line in enumerate(report.integrity[:10] or ("ok",)):
-        print(f"  {'integrity:' if i == 0 else '':<11}{line}")
-    if len(report.integrity) > 10:
-        print(f"  {'':<11}... {len(report.integrity) - 10} more")
-    print(f"  leases:    {report.leases_live} live, {report.leases_stale} stale")
-    if report.healthy:
-        print("healthy")
-        return EXIT_OK
-    damaged = bool(report.integrity or report.unreadable or report.table_rows != report.read)
-    print(
-        f"problems found: 'uavland store repair {shlex.quote(str(args.file))}' saves the "
-        f"{report.valid} valid rows into a fresh store"
-        + (
-            " (a sweep refuses the file as it is)"
-            if damaged
-            else f" (a sweep would also compute the {invalid} invalid rows again)"
-        )
-    )
-    return EXIT_FAILED
-
-
-def cmd_store_repair(args: argparse.Namespace) -> int:
-    """``uavland store repair FILE``."""
-    from uavland.sweep.store import repair_store
-
-    report = repair_store(args.file)
-    if args.json:
-        emit_json(report.to_dict())
-        return EXIT_OK
-    if not report.repaired:
-        print(f"{report.path} is healthy ({report.kept} rows): nothing to repair")
-        return EXIT_OK
-    lost = sum(report.dropped.values())
-    detail = f" ({_by_reason(report.dropped)})" if lost else ""
-    print(
-        f"repaired {report.path}: kept {report.kept} rows in a fresh store; lost {lost} "
-        f"invalid rows{detail} and {report.unreadable} unreadable rowids"
-    )
-    print(f"the damaged original is kept as {report.backup}")
-    return EXIT_OK
-
-
-__all__ = ["add_commands", "cmd_boundary", "cmd_envelope_build", "cmd_envelope_query"]
+__all__ = [
+    "add_commands",
+    "cmd_boundary",
+    "cmd_envelope_build",
+    "cmd_envelope_query",
+]
