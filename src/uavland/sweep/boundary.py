@@ -25,10 +25,10 @@ simulated unless ``simulate_excluded``: they count as not stable, and the stable
 that reaches them ends at the first lattice speed past the edge (reported exactly too, as
 ``excluded_below_mps``).
 
-Reported per slope (:class:`SlopeBoundary`): the stable interval that contains vy = 0,
-``[vy_min_mps, vy_max_mps]``, whose ends are the outermost speeds *simulated stable* (so the
-true boundary lies within one resolution step outside them), what limits each end
-(``transition``, ``excluded`` or ``range``), and every transition found.
+Reported per slope (:class:`~uavland.sweep.results.SlopeBoundary`): the stable interval that
+contains vy = 0, ``[vy_min_mps, vy_max_mps]``, whose ends are the outermost speeds *simulated
+stable* (so the true boundary lies within one resolution step outside them), what limits each
+end (``transition``, ``excluded`` or ``range``), and every transition found.
 """
 
 from __future__ import annotations
@@ -93,7 +93,8 @@ def search_indices(
         excluded: Whether an index is excluded (not evaluated; counts as not stable).
 
     Returns:
-        Every index it knows, with its outcome (:data:`EXCLUDED` for excluded ones).
+        Every index it knows, with its outcome (:data:`~uavland.sweep.lattice.EXCLUDED` for
+        excluded ones).
     """
     todo, known = scan_points(lo_index, hi_index, scan_step, excluded)
     ask = sorted(todo)
@@ -520,9 +521,9 @@ def stability_boundary(
         slopes_deg: Slopes [deg], each in [0, 90) (default the paper's, 0 to 20 by 0.5).
         vy_range: Range of horizontal speeds (lowest, highest) [m/s].
         resolution: Bisection resolution [m/s] (the lattice step).
-        scan: Safety scan step [m/s] (None: :data:`MAP_SCAN_MPS` for three slopes or more,
-            :data:`SCAN_MPS` for fewer): an island narrower than it that no scan point meets
-            at any slope is missed.
+        scan: Safety scan step [m/s] (None: :data:`~uavland.sweep.lattice.MAP_SCAN_MPS` for
+            three slopes or more, :data:`~uavland.sweep.lattice.SCAN_MPS` for fewer): an
+            island narrower than it that no scan point meets at any slope is missed.
         vz: Descent speed at touchdown [m/s], positive down.
         gear: ``"adaptive"`` or ``"conventional"``.
         physics: The physics (default :meth:`Physics.paper`).

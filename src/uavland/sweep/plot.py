@@ -6,7 +6,7 @@ beyond the adaptation limit yellow, excluded red, diverged / error / timeout gre
 background (light grey) is what was not computed.
 
 **Only what was computed is drawn.** Each computed slope is one horizontal bar cut into the
-outcomes found along it (:meth:`~uavland.sweep.boundary.SlopeBoundary.segments`); nothing is
+outcomes found along it (:meth:`~uavland.sweep.results.SlopeBoundary.segments`); nothing is
 drawn at a slope that was not searched. The boundary of the stable interval containing
 vy = 0 is a dot at each computed slope, joined by straight lines between neighbouring computed
 slopes only (that line is an interpolation, and the legend says so). The two analytic lines,
@@ -514,7 +514,7 @@ def plot_grid(
     """The map of a grid, drawn as Figure 10: each computed slope's cells, nothing between.
 
     Same arguments as :func:`plot_boundary`; each bar is cut half-way between neighbouring
-    cells of different outcomes (:meth:`~uavland.sweep.boundary.SlopeBoundary.segments`).
+    cells of different outcomes (:meth:`~uavland.sweep.results.SlopeBoundary.segments`).
     """
     s = grid.settings
     auto = f"stability map{_gear(s)}, descent {s.get('vz_mps', 1.5):g} m/s"
