@@ -151,6 +151,22 @@ def _path(graph: dict[str, set[str]], component: list[str]) -> str:
         seen.add(step)
 
 
+def test_the_cycle_finder_names_every_module_of_a_cycle() -> None:
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a", "d"}, "d": set(), "e": {"e"}}
+    assert _cycles(graph) == [["a", "b", "c"]]  # a self-import is not a cycle of modules
+    assert _path(graph, ["a", "b", "c"]) == "a -> b -> c -> a"
+
+
+def test_type_checking_imports_are_left_out() -> None:
+    tree = ast.parse(
+        "from typing import TYPE_CHECKING\n"
+        "if TYPE_CHECKING:\n    import uavland.sweep\n"
+        "def f():\n    import uavland.viz\n"
+    )
+    names = [alias.name for node in _imports(tree) for alias in node.names]
+    assert sorted(names) == ["TYPE_CHECKING", "uavland.viz"]
+
+
 def test_the_graph_sees_function_level_imports() -> None:
     graph = _graph()
     # uavland.__getattr__ imports the sweep inside the function.
