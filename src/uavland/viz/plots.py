@@ -41,9 +41,9 @@ if TYPE_CHECKING:
 
     from uavland.scenarios import LandingResult
     from uavland.stability import StabilityHistory
-    from uavland.sweep.boundary import BoundaryResult
     from uavland.sweep.grid import GridResult
     from uavland.sweep.plot import SlopeAxis
+    from uavland.sweep.results import BoundaryResult
     from uavland.trajectory import Trajectory
 
 #: Legs to draw: a leg number (1 to 4 on the paper's vehicle), several, or ``"all"``.
@@ -734,9 +734,9 @@ def figure10(
     Returns:
         The figure.
     """
-    from uavland.sweep.boundary import BoundaryResult
     from uavland.sweep.grid import GridResult
     from uavland.sweep.plot import plot_boundary, plot_grid
+    from uavland.sweep.results import BoundaryResult
 
     kwargs: dict[str, Any] = {
         "path": path,
