@@ -35,7 +35,7 @@ from uavland.errors import ParameterError, UavlandError
 from uavland.landing import SCAN_MPS, LandingSpec
 from uavland.physics import Physics
 from uavland.sweep.executors import SweepExecutor
-from uavland.sweep.grid import apply_parameters
+from uavland.sweep.parameters import apply_parameters
 from uavland.sweep.progress import Progress
 from uavland.sweep.runner import DEFAULT_TIMEOUT_S
 from uavland.sweep.store import ResultStore
@@ -148,7 +148,7 @@ def apply_parameter(
     """(vehicle, physics, adjusted) with one parameter set (see the module docstring).
 
     The parameter is checked here (an existing number field, named in the error); setting it
-    is :func:`uavland.sweep.grid.apply_parameters`, the Monte Carlo's, which also keeps the
+    is :func:`uavland.sweep.parameters.apply_parameters`, the Monte Carlo's, which also keeps the
     Stribeck ratio mu_m / mu_s. ``adjusted`` is whatever else changed.
 
     Raises:
