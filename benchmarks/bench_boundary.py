@@ -43,7 +43,13 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from _common import header_lines, machine_info, now_iso, print_json, versions  # noqa: E402
 
-from uavland.sweep import ProcessExecutor, ResultStore, Runner, stability_boundary  # noqa: E402
+from uavland.sweep import (  # noqa: E402
+    ProcessExecutor,
+    ResultStore,
+    Runner,
+    SweepOptions,
+    stability_boundary,
+)
 from uavland.sweep.boundary import (  # noqa: E402
     SearchSpec,
     map_search,
@@ -77,7 +83,9 @@ def timed_map(slopes: list[float], workers: int | None, db: Path) -> dict[str, A
     executor = ProcessExecutor(workers)
     startup = time.perf_counter() - t0
     try:
-        result = stability_boundary(slopes_deg=slopes, executor=executor, db=db, progress=False)
+        result = stability_boundary(
+            slopes_deg=slopes, options=SweepOptions(executor=executor, db=db, progress=False)
+        )
     finally:
         executor.close()
     total = time.perf_counter() - t0
@@ -217,7 +225,9 @@ def dask_check(slopes: list[float], tmp: Path) -> dict[str, Any]:
     for name, make in (("processes", ProcessExecutor), ("dask", DaskExecutor)):
         with make() as executor:
             db = tmp / f"e-{name}.sqlite"
-            stability_boundary(slopes_deg=slopes, executor=executor, db=db, progress=False)
+            stability_boundary(
+                slopes_deg=slopes, options=SweepOptions(executor=executor, db=db, progress=False)
+            )
         with ResultStore(db) as store:
             results[name] = {r.key: (r.result.outcome, r.result.metrics) for r in store.rows()}
     overhead = {}

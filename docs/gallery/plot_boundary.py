@@ -18,11 +18,10 @@ import uavland as ul
 from uavland.viz import figure10
 
 table = ul.stability_boundary(
-    None,  # the paper's vehicle
+    ul.LandingSpec(),  # the paper's vehicle, physics and 1.5 m/s descent
     slopes_deg=[0.0, 5.0, 10.0, 15.0, 20.0],  # [deg]
     resolution=0.1,  # [m/s]
-    executor="inline",
-    progress=False,
+    options=ul.SweepOptions(executor="inline", progress=False),  # one process, no bar
 )
 run = table.stats
 print(f"{run.n_ran} landings ({dict(run.ran)}) in {run.wall_time_s:.1f} s, one process")

@@ -29,6 +29,7 @@ from uavland.errors import (
     UavlandError,
 )
 from uavland.gear import Adaptation, adapt, footpad_clearances, rest_on_terrain
+from uavland.landing import LandingSpec, classify
 from uavland.physics import Physics
 from uavland.scenarios import LandingResult, drop_test, land, landing_case
 from uavland.simulation import ServoCommand, Simulation, State
@@ -48,6 +49,7 @@ _SWEEP_NAMES = (
     "LandingEnvelope",
     "ProbabilityMap",
     "ResultStore",
+    "SweepOptions",
     "stability_boundary",
     "stability_grid",
     "stability_probability",
@@ -82,6 +84,8 @@ __all__ = [
     "Trajectory",
     "drop_test",
     "land",
+    "LandingSpec",
+    "classify",
     "landing_case",
     "stability_distance",
     "stability_history",

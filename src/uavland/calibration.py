@@ -24,7 +24,6 @@ import math
 import time
 import warnings
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Any
 
 from scipy.optimize import brentq
@@ -35,10 +34,7 @@ from uavland.paper import target
 from uavland.physics import Physics
 from uavland.scenarios import drop_test
 from uavland.simulation import DEFAULT_DT
-from uavland.sweep.executors import SweepExecutor
-from uavland.sweep.progress import Progress
-from uavland.sweep.runner import DEFAULT_TIMEOUT_S
-from uavland.sweep.store import ResultStore
+from uavland.sweep.options import SweepOptions
 from uavland.sweep.transition import first_transitions
 from uavland.terrain import Step
 from uavland.vehicle.model import Vehicle
@@ -59,6 +55,9 @@ BOUNDARY_SCAN_MPS = SCAN_MPS
 BOUNDARY_DURATION_S = DURATION_S
 #: Stribeck drop kept by the friction fit: mu_m = mu_s - this.
 FRICTION_DROP = 0.2
+#: How :func:`boundary_at_slope` runs by default: in this process (a fit calls it many
+#: times), without a progress bar.
+SEARCH_OPTIONS = SweepOptions(executor="inline", progress=False)
 
 
 def _quiet(fn: Any, *args: Any, **kwargs: Any) -> Any:
@@ -109,12 +108,7 @@ def boundary_at_slope(
     gear: str = "adaptive",
     dt: float = DEFAULT_DT,
     duration: float = BOUNDARY_DURATION_S,
-    executor: str | SweepExecutor = "inline",
-    workers: int | None = None,
-    scheduler: str | None = None,
-    db: str | Path | ResultStore | None = None,
-    timeout: float | None = DEFAULT_TIMEOUT_S,
-    progress: bool | Progress | None = False,
+    options: SweepOptions | None = None,
 ) -> float | None:
     """The first stable-to-overturned transition from vy = 0 towards ``sign`` [m/s].
 
@@ -134,13 +128,9 @@ def boundary_at_slope(
         gear: ``"adaptive"`` or ``"conventional"``.
         dt: Time step [s].
         duration: Longest simulated time of one landing [s].
-        executor: ``"inline"`` (default: this process, as a fit calls it many times),
-            ``"processes"``, ``"dask"`` or a SweepExecutor.
-        workers: Worker count (processes, local Dask cluster).
-        scheduler: Dask scheduler address.
-        db: Results store (a path or an open ResultStore): landings already in it are reused.
-        timeout: Wall-clock budget of one landing [s].
-        progress: Show a progress bar (None: on an interactive terminal outside CI).
+        options: How the landings run (:class:`~uavland.sweep.options.SweepOptions`; default
+            :data:`SEARCH_OPTIONS`, this process without a bar, as a fit calls it many times);
+            with ``db=`` the landings already in the store are reused.
 
     Raises:
         ParameterError: Bad settings.
@@ -154,12 +144,7 @@ def boundary_at_slope(
         vy_max=vy_max,
         resolution=resolution,
         scan=scan,
-        executor=executor,
-        workers=workers,
-        scheduler=scheduler,
-        db=db,
-        timeout=timeout,
-        progress=progress,
+        options=options if options is not None else SEARCH_OPTIONS,
     )
     if found.failures:
         vy, outcome, message = found.failures[0]

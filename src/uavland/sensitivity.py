@@ -28,17 +28,13 @@ import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from uavland.errors import ParameterError, UavlandError
 from uavland.landing import SCAN_MPS, LandingSpec
 from uavland.physics import Physics
-from uavland.sweep.executors import SweepExecutor
+from uavland.sweep.options import SweepOptions
 from uavland.sweep.parameters import apply_parameters
-from uavland.sweep.progress import Progress
-from uavland.sweep.runner import DEFAULT_TIMEOUT_S
-from uavland.sweep.store import ResultStore
 from uavland.sweep.tasks import physics_dict, physics_from_dict
 from uavland.sweep.transition import FirstTransition, check_search, first_transitions
 from uavland.vehicle.params import VehicleParams, check_gear
@@ -215,12 +211,7 @@ def boundary_sensitivity(
     scan: float = SCAN_MPS,
     workers: int | None = None,
     progress: Callable[[SensitivityRow], None] | None = None,
-    executor: str | SweepExecutor | None = None,
-    scheduler: str | None = None,
-    db: str | Path | ResultStore | None = None,
-    timeout: float | None = DEFAULT_TIMEOUT_S,
-    retry_failed: bool = False,
-    bar: bool | Progress | None = False,
+    options: SweepOptions | None = None,
 ) -> list[SensitivityRow]:
     """The boundary at one slope for the baseline and each parameter at each of its values.
 
@@ -240,15 +231,12 @@ def boundary_sensitivity(
         vy_max: Highest speed searched, abs(vy) [m/s].
         resolution: Bisection resolution [m/s].
         scan: Coarse scan step [m/s].
-        workers: Worker processes (default one per core; 1 runs in this process).
+        workers: Worker processes (default one per core; 1 runs in this process), when
+            ``options`` is not given.
         progress: Called with each row as it is found (in completion order).
-        executor: ``"processes"``, ``"dask"``, ``"inline"`` or a SweepExecutor (None:
-            ``"inline"`` for ``workers=1``, else ``"processes"``).
-        scheduler: Dask scheduler address (``executor="dask"``).
-        db: Results store (a path or an open ResultStore); rerunning resumes from it.
-        timeout: Wall-clock budget of one landing [s].
-        retry_failed: Run the store's failed results once more.
-        bar: Show the runner's progress bar (None: on an interactive terminal outside CI).
+        options: How the landings run (:class:`~uavland.sweep.options.SweepOptions`:
+            executor, workers, store, budget, progress bar); default processes, or this
+            process for ``workers=1``, without a bar. With ``db=`` a rerun resumes.
 
     Returns:
         The rows, baseline first, then in the order of ``variations`` and their values.
@@ -302,8 +290,13 @@ def boundary_sensitivity(
         if progress is not None and not found.failures:
             progress(row)
 
-    if executor is None:
-        executor = "inline" if workers is not None and int(workers) == 1 else "processes"
+    if options is None:
+        n = None if workers is None else min(int(workers), len(todo))
+        options = SweepOptions(
+            executor="inline" if n == 1 else "processes", workers=n, progress=False
+        )
+    elif workers is not None:
+        raise ParameterError("workers", "give either workers= or options=, not both")
     first_transitions(
         specs,
         float(slope_deg),
@@ -311,13 +304,7 @@ def boundary_sensitivity(
         vy_max=float(vy_max),
         resolution=float(resolution),
         scan=float(scan),
-        executor=executor,
-        workers=None if workers is None else min(int(workers), len(todo)),
-        scheduler=scheduler,
-        db=db,
-        retry_failed=retry_failed,
-        timeout=timeout,
-        progress=bar,
+        options=options,
         on_result=record,
     )
     if errors:

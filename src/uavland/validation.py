@@ -261,10 +261,15 @@ def validate(
             "",
         )
     if boundaries:
-        from uavland.sweep import stability_boundary
+        from uavland.sweep import SweepOptions, stability_boundary
+        from uavland.sweep.options import spec_of
 
         say("stability boundaries at 0, 8.5, 10 and 20 deg (uavland.sweep)")
-        table = stability_boundary(vehicle, [0.0, 8.5, 10.0, 20.0], physics=physics, progress=False)
+        table = stability_boundary(
+            spec_of(vehicle, physics),
+            [0.0, 8.5, 10.0, 20.0],
+            options=SweepOptions(progress=False),
+        )
         for key, slope_deg, side in (
             ("flat_boundary_pos", 0.0, "max"),
             ("flat_boundary_neg", 0.0, "min"),

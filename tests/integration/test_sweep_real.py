@@ -13,6 +13,7 @@ from uavland.sweep.envelope import LandingEnvelope
 from uavland.sweep.executors import DaskExecutor, InlineExecutor, ProcessExecutor
 from uavland.sweep.grid import stability_grid
 from uavland.sweep.landing import simulate_landing
+from uavland.sweep.options import SweepOptions
 from uavland.sweep.progress import Progress
 from uavland.sweep.runner import Runner
 from uavland.sweep.tasks import LandingTask
@@ -29,7 +30,9 @@ def pool():
 
 def test_search_agrees_with_a_brute_force_grid(pool) -> None:
     grid = stability_grid(
-        slopes_deg=[SLOPE], vys_mps=np.arange(LO, HI + 1e-9, RES), executor=pool, progress=False
+        slopes_deg=[SLOPE],
+        vys_mps=np.arange(LO, HI + 1e-9, RES),
+        options=SweepOptions(executor=pool, progress=False),
     )
     row = grid.outcomes[0]
     brute = [
@@ -38,7 +41,10 @@ def test_search_agrees_with_a_brute_force_grid(pool) -> None:
         if (row[j] == "stable") != (row[j + 1] == "stable")
     ]
     result = stability_boundary(
-        slopes_deg=[SLOPE], vy_range=(LO, HI), resolution=RES, executor=pool, progress=False
+        slopes_deg=[SLOPE],
+        vy_range=(LO, HI),
+        resolution=RES,
+        options=SweepOptions(executor=pool, progress=False),
     )
     b = result.boundaries[0]
     assert [(t.vy_below_mps, t.vy_above_mps) for t in b.transitions] == brute
@@ -76,8 +82,7 @@ def test_same_inputs_give_bit_identical_outcomes_on_every_executor(pool) -> None
             vy_range=(-1.0, 1.0),
             function="uavland.sweep.synthetic:intervals",
             function_params={"raise_at": [0.5], "stable": [[-0.4, 0.7]]},
-            executor=dask,
-            progress=False,
+            options=SweepOptions(executor=dask, progress=False),
         )
         b = result.boundaries[0]
         assert dict(b.points)[0.5] == "error"

@@ -74,6 +74,7 @@ def test_a_dead_worker_is_replaced_and_its_task_recorded(pool) -> None:
 DRIVER = """
 import sys
 from uavland.sweep.boundary import stability_boundary
+from uavland.sweep.options import SweepOptions
 
 if __name__ == "__main__":
     result = stability_boundary(
@@ -82,9 +83,7 @@ if __name__ == "__main__":
         resolution=0.01,
         function="uavland.sweep.synthetic:intervals",
         function_params={"stable": [[-1.234, 1.5], [2.0, 2.6]], "tilt": 0.05, "delay": 0.02},
-        workers=2,
-        db=sys.argv[1],
-        progress=False,
+        options=SweepOptions(workers=2, db=sys.argv[1], progress=False),
     )
     print(result.to_json())
 """

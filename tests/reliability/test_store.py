@@ -24,6 +24,7 @@ from uavland.cli import main
 from uavland.errors import ForeignStoreError, ParameterError, StoreCorruptError
 from uavland.sweep.boundary import stability_boundary
 from uavland.sweep.executors import InlineExecutor
+from uavland.sweep.options import SweepOptions
 from uavland.sweep.progress import Progress
 from uavland.sweep.runner import Runner
 from uavland.sweep.store import APPLICATION_ID, ResultStore, check_store
@@ -37,8 +38,7 @@ SWEEP = {
     "vy_range": (-3.0, 3.0),
     "resolution": 0.01,
     "function": SYNTH,
-    "executor": "inline",
-    "progress": False,
+    "options": SweepOptions(executor="inline", progress=False),
 }
 #: Exit statuses of the command line (docs/cli.rst).
 EXIT_OK, EXIT_PROBLEMS, EXIT_BAD_INPUT = 0, 1, 2
@@ -59,7 +59,8 @@ def _boundaries(result: object) -> list[dict]:
 
 
 def _sweep(db: Path | ResultStore | None, **params: object) -> object:
-    return stability_boundary(db=db, function_params={**MAP, **params}, **SWEEP)
+    options = SweepOptions(executor="inline", progress=False, db=db)
+    return stability_boundary(function_params={**MAP, **params}, **{**SWEEP, "options": options})
 
 
 def _fingerprint(path: Path, scratch: Path) -> tuple[str, int, list[str], str]:
@@ -354,6 +355,7 @@ import json
 import sys
 
 from uavland.sweep.boundary import stability_boundary
+from uavland.sweep.options import SweepOptions
 
 if __name__ == "__main__":
     db, log = sys.argv[1], sys.argv[2]
@@ -363,9 +365,7 @@ if __name__ == "__main__":
         resolution=0.01,
         function="counted:counted",
         function_params={**MAP, "delay": 0.02, "log": log},
-        executor="inline",
-        db=db,
-        progress=False,
+        options=SweepOptions(executor="inline", db=db, progress=False),
     )
     print(result.to_json())
 """.replace("**MAP", ", ".join(f"{k!r}: {v!r}" for k, v in MAP.items()))

@@ -11,6 +11,7 @@ import uavland.calibration as cal
 from uavland.errors import UavlandError
 from uavland.landing import OVERTURNED, STABLE, LandingSpec
 from uavland.physics import Physics
+from uavland.sweep.options import SweepOptions
 from uavland.sweep.tasks import LandingTask
 from uavland.validation import PAPER_FIGURES, Row, format_rst, format_table, report
 
@@ -62,10 +63,11 @@ def test_boundary_search_reuses_a_store(monkeypatch: pytest.MonkeyPatch, tmp_pat
     calls: list[float] = []
     _synthetic_classifier(monkeypatch, lambda _s, _a, vy: vy < 1.0, calls)
     db = tmp_path / "calibration.sqlite"
-    first = cal.boundary_at_slope(None, 0.0, Physics.paper(), resolution=0.01, db=db)
+    options = SweepOptions(executor="inline", db=db, progress=False)
+    first = cal.boundary_at_slope(None, 0.0, Physics.paper(), resolution=0.01, options=options)
     ran = len(calls)
     assert ran > 0 and first == pytest.approx(1.0, abs=0.005 + LATTICE_TOL)
-    again = cal.boundary_at_slope(None, 0.0, Physics.paper(), resolution=0.01, db=db)
+    again = cal.boundary_at_slope(None, 0.0, Physics.paper(), resolution=0.01, options=options)
     assert again == first and len(calls) == ran  # every landing came from the store
 
 

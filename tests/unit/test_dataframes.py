@@ -14,13 +14,13 @@ from uavland.sensitivity import SensitivityRow, sensitivity_dataframe
 from uavland.sweep.boundary import BoundaryResult, stability_boundary
 from uavland.sweep.grid import stability_grid
 from uavland.sweep.montecarlo import ProbabilityMap
+from uavland.sweep.options import SweepOptions
 
 pd = pytest.importorskip("pandas")
 
 SYNTHETIC = {
     "function": "uavland.sweep.synthetic:paper_like",
-    "executor": "inline",
-    "progress": False,
+    "options": SweepOptions(executor="inline", progress=False),
 }
 
 

@@ -25,13 +25,13 @@ from uavland.sweep import plot as sweep_plot  # noqa: E402
 from uavland.sweep.boundary import BoundaryResult, stability_boundary  # noqa: E402
 from uavland.sweep.grid import stability_grid  # noqa: E402
 from uavland.sweep.montecarlo import ProbabilityMap  # noqa: E402
+from uavland.sweep.options import SweepOptions  # noqa: E402
 from uavland.viz import figure7, figure9, figure10, plot_drop, plot_landing  # noqa: E402
 from uavland.viz.plots import GID_PAPER, GID_RESULT  # noqa: E402
 
 SYNTHETIC = {
     "function": "uavland.sweep.synthetic:paper_like",
-    "executor": "inline",
-    "progress": False,
+    "options": SweepOptions(executor="inline", progress=False),
 }
 #: The slopes of the issue's two-slope plot [deg]: nothing was computed between them.
 TWO_SLOPES = (10.0, 20.0)

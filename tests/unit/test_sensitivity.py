@@ -14,6 +14,7 @@ from uavland.cli import EXIT_BAD_INPUT, EXIT_OK, main
 from uavland.errors import ParameterError
 from uavland.landing import OVERTURNED, STABLE, LandingSpec
 from uavland.physics import Physics
+from uavland.sweep.options import SweepOptions
 from uavland.vehicle.params import VehicleParams
 
 # A transition is the middle of two neighbouring lattice speeds (the default resolution, 1 cm/s),
@@ -99,7 +100,8 @@ def test_a_store_is_reused(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> N
     seen: list[dict[str, Any]] = []
     _synthetic_boundary(monkeypatch, seen)
     db = tmp_path / "sensitivity.sqlite"
-    kwargs: dict[str, Any] = {"workers": 1, "resolution": 0.05, "db": db}
+    options = SweepOptions(executor="inline", db=db, progress=False)
+    kwargs: dict[str, Any] = {"resolution": 0.05, "options": options}
     first = sens.boundary_sensitivity({"friction.mu_s": [1.5, 2.0]}, **kwargs)
     ran = len(seen)
     again = sens.boundary_sensitivity({"friction.mu_s": [1.5, 2.0]}, **kwargs)
@@ -117,6 +119,7 @@ def test_a_store_is_reused(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> N
         ({"scan": 0.001}, "scan"),
         ({"slope_deg": 95.0}, "slope_deg"),
         ({"workers": 0}, "workers"),
+        ({"workers": 2, "options": SweepOptions(executor="inline")}, "workers"),
     ],
 )
 def test_bad_settings_are_refused_before_anything_runs(kwargs: dict[str, Any], name: str) -> None:

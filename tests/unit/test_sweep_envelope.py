@@ -11,6 +11,7 @@ import pytest
 from uavland.errors import ParameterError
 from uavland.sweep.boundary import stability_boundary
 from uavland.sweep.envelope import LandingEnvelope
+from uavland.sweep.options import SweepOptions
 from uavland.sweep.store import ResultStore
 
 SYNTH = "uavland.sweep.synthetic:intervals"
@@ -25,8 +26,7 @@ def table():
         slopes_deg=[0.0, 5.0, 10.0],
         function=SYNTH,
         function_params={"stable": [[-2.0, 1.5]], "tilt": -0.1},
-        executor="inline",
-        progress=False,
+        options=SweepOptions(executor="inline", progress=False),
     )
 
 
@@ -70,8 +70,7 @@ def test_excluded_points_are_not_safe(table) -> None:
         slopes_deg=[20.0],
         function=SYNTH,
         function_params={"stable": [[-14.0, 1.0]]},
-        executor="inline",
-        progress=False,
+        options=SweepOptions(executor="inline", progress=False),
     )
     e = LandingEnvelope.from_boundary(wide)
     q = e.query(20.0, -4.2)
@@ -100,15 +99,14 @@ def test_from_store_matches_from_boundary(tmp_path: Path) -> None:
         "slopes_deg": [0.0, 5.0],
         "function": SYNTH,
         "function_params": {"stable": [[-2.0, 1.5], [3.0, 4.0]]},
-        "executor": "inline",
-        "progress": False,
     }
-    table = stability_boundary(db=db, **kwargs)
+    inline = SweepOptions(executor="inline", progress=False, db=db)
+    table = stability_boundary(options=inline, **kwargs)
     from_store = LandingEnvelope.from_store(db)
     assert from_store.intervals == LandingEnvelope.from_boundary(table).intervals
     assert from_store.is_safe(5.0, 3.5) and not from_store.is_safe(5.0, 2.5)
     # a second family in the same store: the family must be named
-    stability_boundary(db=db, **{**kwargs, "function_params": {"stable": [[-1.0, 1.0]]}})
+    stability_boundary(options=inline, **{**kwargs, "function_params": {"stable": [[-1.0, 1.0]]}})
     with pytest.raises(ParameterError, match="families"):
         LandingEnvelope.from_store(db)
     assert LandingEnvelope.from_store(db, table.family[:10]).intervals == from_store.intervals

@@ -21,6 +21,7 @@ from uavland.sweep.boundary import (
 )
 from uavland.sweep.landing import exclusion_edge, is_excluded, upslope_trend_vy
 from uavland.sweep.lattice import segments
+from uavland.sweep.options import SweepOptions
 
 RES = 1e-3  # the default resolution [m/s]
 # A found transition lies between two lattice points one resolution step apart; lattice
@@ -231,8 +232,7 @@ def test_stability_boundary_with_an_analytic_map_inline() -> None:
     result = stability_boundary(
         slopes_deg=[0.0, 10.0, 13.0],
         function="uavland.sweep.synthetic:paper_like",
-        executor="inline",
-        progress=False,
+        options=SweepOptions(executor="inline", progress=False),
     )
     b10 = result.at(10.0)
     assert b10.vy_max_mps == pytest.approx(1.492, abs=RES)  # the paper's minimum at 10 deg

@@ -15,6 +15,7 @@ import pytest
 from uavland.errors import ParameterError
 from uavland.sweep.boundary import stability_boundary
 from uavland.sweep.executors import InlineExecutor, make_executor
+from uavland.sweep.options import SweepOptions
 from uavland.sweep.progress import Progress
 from uavland.sweep.runner import Runner
 from uavland.sweep.store import ResultStore, pid_alive
@@ -99,8 +100,7 @@ def test_a_failing_map_never_aborts_the_search() -> None:
     result = stability_boundary(
         slopes_deg=[0.0],
         function="uavland.sweep.synthetic:always_fails",
-        executor="inline",
-        progress=False,
+        options=SweepOptions(executor="inline", progress=False),
         vy_range=(-1.0, 1.0),
     )
     b = result.boundaries[0]

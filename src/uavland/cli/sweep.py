@@ -101,10 +101,12 @@ def cmd_boundary(args: argparse.Namespace) -> int:
 
 def _boundary(args: argparse.Namespace) -> int:
     from uavland.errors import ParameterError
+    from uavland.landing import LandingSpec
     from uavland.sweep.boundary import stability_boundary
     from uavland.sweep.grid import grid_speeds, stability_grid
     from uavland.sweep.lattice import range_from_spec, slopes_from_spec
     from uavland.sweep.montecarlo import parse_uncertain, stability_probability
+    from uavland.sweep.options import SweepOptions
 
     quiet = args.quiet
     _logging(quiet)
@@ -128,19 +130,23 @@ def _boundary(args: argparse.Namespace) -> int:
         check_output(args.plot, "--plot", plot_formats())
     if args.envelope:
         check_output(args.envelope, "--envelope", (".json",))
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError("--workers", f"must be an integer >= 1, got {args.workers!r}")
+    if not args.vz >= 0.0:
+        raise ParameterError("--vz", f"must be a descent speed >= 0 [m/s], got {args.vz!r}")
+    spec = LandingSpec(vz=args.vz, gear=args.gear, dt=args.dt, duration=args.duration)
+    options = SweepOptions(
+        executor=args.executor,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        db=args.db,
+        retry_failed=args.retry_failed,
+        timeout=args.timeout,
+        progress=False if quiet else None,
+    )
     common: dict[str, Any] = {
-        "vz": args.vz,
-        "gear": args.gear,
-        "dt": args.dt,
-        "duration": args.duration,
+        "options": options,
         "simulate_excluded": args.simulate_excluded,
-        "executor": args.executor,
-        "workers": args.workers,
-        "scheduler": args.scheduler,
-        "db": args.db,
-        "retry_failed": args.retry_failed,
-        "timeout": args.timeout,
-        "progress": False if quiet else None,
     }
     log.info(
         "%s: %d slopes %g to %g deg, vy %g to %g m/s, executor %s%s",
@@ -156,7 +162,7 @@ def _boundary(args: argparse.Namespace) -> int:
     result: Any
     if args.mode == "search":
         result = stability_boundary(
-            None,
+            spec,
             slopes,
             vy_range=vy_range,
             resolution=args.resolution,
@@ -167,14 +173,14 @@ def _boundary(args: argparse.Namespace) -> int:
     elif args.mode == "grid":
         step = args.vy_step if args.vy_step is not None else (args.scan or 0.25)
         _positive("--vy-step", step, "m/s")
-        result = stability_grid(None, slopes, grid_speeds(*vy_range, step), **common)
+        result = stability_grid(spec, slopes, grid_speeds(*vy_range, step), **common)
         payload = result.to_dict()
     else:
         step = args.vy_step if args.vy_step is not None else 1.0
         _positive("--vy-step", step, "m/s")
         samples = 32 if args.samples is None else args.samples
         result = stability_probability(
-            None,
+            spec,
             slopes,
             grid_speeds(*vy_range, step),
             uncertain=parse_uncertain(args.uncertain or []),

@@ -43,6 +43,7 @@ from uavland.sweep.landing import (
     upslope_trend_vy,
 )
 from uavland.sweep.montecarlo import Normal, ProbabilityMap, Uniform, stability_probability
+from uavland.sweep.options import SweepOptions
 from uavland.sweep.runner import Runner, RunStats
 from uavland.sweep.store import ResultStore
 from uavland.sweep.tasks import FunctionTask, LandingTask, Result, content_key, execute
@@ -67,6 +68,7 @@ __all__ = [
     "SearchSpec",
     "SlopeBoundary",
     "SweepExecutor",
+    "SweepOptions",
     "Transition",
     "Uniform",
     "content_key",

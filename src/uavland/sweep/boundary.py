@@ -35,21 +35,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Generator, Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from uavland._version import __version__
-from uavland.errors import ParameterError
-from uavland.physics import Physics
-from uavland.simulation import DEFAULT_DT
+from uavland.landing import LandingSpec
 from uavland.sweep.executors import SweepExecutor, make_executor
 from uavland.sweep.landing import (
-    DURATION_S,
-    SETTLE_SPEED,
-    SETTLE_TIME_S,
     STABLE,
 )
 from uavland.sweep.lattice import (
@@ -68,13 +62,12 @@ from uavland.sweep.lattice import (
     slopes_from_spec,
     stable_runs,
 )
+from uavland.sweep.options import SweepOptions, resolve
 from uavland.sweep.progress import Progress
 from uavland.sweep.results import BoundaryResult, SlopeBoundary, Transition, summarise
-from uavland.sweep.runner import DEFAULT_TIMEOUT_S, Runner, Search
+from uavland.sweep.runner import Runner, Search
 from uavland.sweep.store import ResultStore
 from uavland.sweep.tasks import FunctionTask, LandingTask, Result, Task
-from uavland.vehicle.model import Vehicle
-from uavland.vehicle.params import VehicleParams
 
 
 # ------------------------------------------------------------------------------- search
@@ -407,50 +400,31 @@ def map_search(
 
 # ---------------------------------------------------------------------------- the API
 def prototype_task(
+    spec: LandingSpec | None = None,
     *,
-    vehicle: Vehicle | VehicleParams | Mapping[str, Any] | None = None,
-    physics: Physics | Mapping[str, Any] | None = None,
-    gear: str = "adaptive",
-    vz: float = 1.5,
-    dt: float = DEFAULT_DT,
-    duration: float = DURATION_S,
-    settle_speed: float = SETTLE_SPEED,
-    settle_time: float = SETTLE_TIME_S,
     function: str | None = None,
     function_params: Mapping[str, Any] | None = None,
 ) -> LandingTask | FunctionTask:
-    """The task of the point (0, 0) that every point of a sweep copies."""
+    """The task of the point (0, 0) that every point of a sweep copies.
+
+    Args:
+        spec: The landing (None: :class:`~uavland.landing.LandingSpec`'s defaults).
+        function: Instead of landings, an import path ``"module:name"`` of a function of
+            ``(slope_deg, vy, **function_params)`` (:class:`~uavland.sweep.tasks.FunctionTask`).
+        function_params: Its keyword arguments.
+    """
     if function is not None:
         return FunctionTask.create(function, 0.0, 0.0, **dict(function_params or {}))
-    if isinstance(vehicle, Vehicle) and vehicle.gear != gear and gear == "adaptive":
-        raise ParameterError("gear", f"'adaptive' was asked for a {vehicle.gear} vehicle")
-    return LandingTask.create(
-        0.0,
-        0.0,
-        vehicle=vehicle,
-        physics=physics,
-        gear=gear,
-        vz=vz,
-        dt=dt,
-        duration=duration,
-        settle_speed=settle_speed,
-        settle_time=settle_time,
-    )
+    return LandingTask.from_spec(spec if spec is not None else LandingSpec(), 0.0, 0.0)
 
 
 class _Session:
     """Executor, store and runner of one sweep, opened and closed together."""
 
-    def __init__(
-        self,
-        executor: str | SweepExecutor,
-        workers: int | None,
-        scheduler: str | None,
-        db: str | Path | ResultStore | None,
-        timeout: float | None,
-        retry_failed: bool,
-        progress: bool | Progress | None,
-    ) -> None:
+    def __init__(self, options: SweepOptions) -> None:
+        executor, workers, scheduler = options.executor, options.workers, options.scheduler
+        db, timeout, progress = options.db, options.timeout, options.progress
+        retry_failed = options.retry_failed
         self.own_store = db is not None and not isinstance(db, ResultStore)
         self.store: ResultStore | None
         if isinstance(db, ResultStore) or db is None:
@@ -489,87 +463,58 @@ class _Session:
 
 
 def stability_boundary(
-    vehicle: Vehicle | VehicleParams | Mapping[str, Any] | None = None,
+    spec: LandingSpec | None = None,
     slopes_deg: ArrayLike | None = None,
     *,
+    options: SweepOptions | None = None,
     vy_range: tuple[float, float] = VY_RANGE_MPS,
     resolution: float = RESOLUTION_MPS,
     scan: float | None = None,
-    vz: float = 1.5,
-    gear: str = "adaptive",
-    physics: Physics | Mapping[str, Any] | None = None,
-    dt: float = DEFAULT_DT,
-    duration: float = DURATION_S,
-    settle_speed: float = SETTLE_SPEED,
-    settle_time: float = SETTLE_TIME_S,
     simulate_excluded: bool = False,
-    executor: str | SweepExecutor = "processes",
-    workers: int | None = None,
-    scheduler: str | None = None,
-    db: str | Path | ResultStore | None = None,
-    retry_failed: bool = False,
-    timeout: float | None = DEFAULT_TIMEOUT_S,
-    progress: bool | Progress | None = None,
     function: str | None = None,
     function_params: Mapping[str, Any] | None = None,
+    **deprecated: Any,
 ) -> BoundaryResult:
     """Search the stability boundary at each slope (paper section 4.3).
 
     Args:
-        vehicle: The vehicle (a paper-style Vehicle or its VehicleParams; default the
-            paper's UAV).
+        spec: The landing: vehicle, physics, gear, descent speed, step, duration and early
+            stops (default :class:`~uavland.landing.LandingSpec`'s: the paper's UAV and
+            physics, adaptive gear, 1.5 m/s). A vehicle here, and the keywords ``vehicle``,
+            ``gear``, ``vz``, ``physics``, ``dt``, ``duration``, ``settle_speed``,
+            ``settle_time``, are the deprecated form (:mod:`uavland.sweep.options`).
         slopes_deg: Slopes [deg], each in [0, 90) (default the paper's, 0 to 20 by 0.5).
+        options: How the landings run: executor, workers, store, budget, progress
+            (:class:`~uavland.sweep.options.SweepOptions`; its fields as keywords are the
+            deprecated form).
         vy_range: Range of horizontal speeds (lowest, highest) [m/s].
         resolution: Bisection resolution [m/s] (the lattice step).
         scan: Safety scan step [m/s] (None: :data:`~uavland.sweep.lattice.MAP_SCAN_MPS` for
             three slopes or more, :data:`~uavland.sweep.lattice.SCAN_MPS` for fewer): an
             island narrower than it that no scan point meets at any slope is missed.
-        vz: Descent speed at touchdown [m/s], positive down.
-        gear: ``"adaptive"`` or ``"conventional"``.
-        physics: The physics (default :meth:`Physics.paper`).
-        dt: Time step [s].
-        duration: Longest simulated time of one landing [s].
-        settle_speed: Early stop once every velocity stays below this [m/s or rad/s].
-        settle_time: ... for this long [s].
         simulate_excluded: Simulate the points the paper excludes instead of leaving them out.
-        executor: ``"processes"`` (default), ``"dask"``, ``"inline"`` or a SweepExecutor.
-        workers: Worker count (default one per core).
-        scheduler: Dask scheduler address (``executor="dask"``; None: a local cluster).
-        db: Results store (a path or an open ResultStore); rerunning resumes from it.
-        retry_failed: Run the store's failed results (error, timeout) once more.
-        timeout: Wall-clock budget of one simulation [s].
-        progress: Show a progress bar (None: on an interactive terminal outside CI).
         function: Instead of landings, evaluate ``function(slope_deg, vy, **function_params)``
             (an import path ``"module:name"``; see :class:`~uavland.sweep.tasks.FunctionTask`).
         function_params: Its keyword arguments.
+        **deprecated: The old keywords (see ``spec`` and ``options``).
     """
+    spec, options, _ = resolve("stability_boundary", spec, options, deprecated)
     slopes = slope_list(slopes_deg)
     if scan is None:
         scan = MAP_SCAN_MPS if len(slopes) >= MAP_MIN_SLOPES else SCAN_MPS
-    spec = SearchSpec(
+    search = SearchSpec(
         vy_range=vy_range,
         resolution=resolution,
         scan=scan,
-        vz=vz,
+        vz=spec.vz,
         simulate_excluded=simulate_excluded,
     )
-    proto = prototype_task(
-        vehicle=vehicle,
-        physics=physics,
-        gear=gear,
-        vz=vz,
-        dt=dt,
-        duration=duration,
-        settle_speed=settle_speed,
-        settle_time=settle_time,
-        function=function,
-        function_params=function_params,
-    )
-    with _Session(executor, workers, scheduler, db, timeout, retry_failed, progress) as session:
-        [(boundaries, _)] = session.runner.drive([map_search(slopes, proto, spec)])
+    proto = prototype_task(spec, function=function, function_params=function_params)
+    with _Session(options) as session:
+        [(boundaries, _)] = session.runner.drive([map_search(slopes, proto, search)])
         stats = session.runner.stats
         where = session.executor.describe()  # type: ignore[union-attr]
-    settings = _settings(proto, spec, where)
+    settings = _settings(proto, search, where)
     return BoundaryResult(
         boundaries=tuple(boundaries),
         settings=settings,

@@ -20,20 +20,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from uavland.errors import ParameterError
-from uavland.physics import Physics
-from uavland.simulation import DEFAULT_DT
+from uavland.landing import LandingSpec
 from uavland.sweep.boundary import _Session, _settings, prototype_task
-from uavland.sweep.executors import SweepExecutor
-from uavland.sweep.landing import DURATION_S, SETTLE_SPEED, SETTLE_TIME_S, STABLE
+from uavland.sweep.landing import STABLE
 from uavland.sweep.landing import is_excluded as _is_excluded
 from uavland.sweep.lattice import EXCLUDED, SearchSpec, slope_list
-from uavland.sweep.progress import Progress
+from uavland.sweep.options import SweepOptions, resolve
 from uavland.sweep.results import SlopeBoundary, summarise
-from uavland.sweep.runner import DEFAULT_TIMEOUT_S, RunStats
-from uavland.sweep.store import ResultStore
+from uavland.sweep.runner import RunStats
 from uavland.sweep.tasks import LandingTask, Task
-from uavland.vehicle.model import Vehicle
-from uavland.vehicle.params import VehicleParams
 
 
 def speeds_from(values: ArrayLike) -> list[float]:
@@ -185,52 +180,32 @@ def check_simulation_count(n: int, option: str, what: str) -> None:
 
 
 def stability_grid(
-    vehicle: Vehicle | VehicleParams | Mapping[str, Any] | None = None,
+    spec: LandingSpec | None = None,
     slopes_deg: ArrayLike | None = None,
     vys_mps: ArrayLike | None = None,
     *,
-    vz: float = 1.5,
-    gear: str = "adaptive",
-    physics: Physics | Mapping[str, Any] | None = None,
-    dt: float = DEFAULT_DT,
-    duration: float = DURATION_S,
-    settle_speed: float = SETTLE_SPEED,
-    settle_time: float = SETTLE_TIME_S,
+    options: SweepOptions | None = None,
     simulate_excluded: bool = False,
-    executor: str | SweepExecutor = "processes",
-    workers: int | None = None,
-    scheduler: str | None = None,
-    db: str | Path | ResultStore | None = None,
-    retry_failed: bool = False,
-    timeout: float | None = DEFAULT_TIMEOUT_S,
-    progress: bool | Progress | None = None,
     function: str | None = None,
     function_params: Mapping[str, Any] | None = None,
+    **deprecated: Any,
 ) -> GridResult:
     """Simulate every cell of a (slope, vy) grid.
 
-    Arguments as :func:`~uavland.sweep.boundary.stability_boundary`; ``vys_mps`` are the
-    grid's speeds [m/s] (default -15 to 15 by 0.25).
+    Arguments as :func:`~uavland.sweep.boundary.stability_boundary` (``spec`` the landing,
+    ``options`` how the landings run, the old keywords deprecated); ``vys_mps`` are the grid's
+    speeds [m/s] (default -15 to 15 by 0.25).
     """
+    spec, options, _ = resolve("stability_grid", spec, options, deprecated)
     slopes = slope_list(slopes_deg)
     vys = speeds_from(grid_speeds(-15.0, 15.0, 0.25) if vys_mps is None else vys_mps)
     check_simulation_count(
         len(slopes) * len(vys), "--vy-step", f"{len(slopes)} slopes x {len(vys)} speeds"
     )
-    proto = prototype_task(
-        vehicle=vehicle,
-        physics=physics,
-        gear=gear,
-        vz=vz,
-        dt=dt,
-        duration=duration,
-        settle_speed=settle_speed,
-        settle_time=settle_time,
-        function=function,
-        function_params=function_params,
-    )
+    proto = prototype_task(spec, function=function, function_params=function_params)
+    vz = spec.vz
     cells = _cells(proto, slopes, vys, vz, simulate_excluded)
-    with _Session(executor, workers, scheduler, db, timeout, retry_failed, progress) as session:
+    with _Session(options) as session:
         results = session.runner.map([t for t in cells.values() if t is not None])
         stats = session.runner.stats
         where = session.executor.describe()  # type: ignore[union-attr]

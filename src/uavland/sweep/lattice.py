@@ -48,6 +48,14 @@ def lattice_speed(index: int, resolution: float) -> float:
     return round(index * resolution, DECIMALS) + 0.0
 
 
+def midpoint(low: float, high: float) -> float:
+    """The middle of a bracket of two lattice speeds [m/s], rounded to 1e-11.
+
+    Half a step of the lattice's own rounding, so that an estimate prints as the decimal it is.
+    """
+    return round(0.5 * (low + high), DECIMALS + 1) + 0.0
+
+
 def stable_runs(points: Sequence[tuple[float, str]]) -> list[tuple[float, float]]:
     """Runs of neighbouring stable points in (vy, outcome) pairs sorted by vy."""
     runs: list[tuple[float, float]] = []
@@ -239,6 +247,7 @@ __all__ = [
     "SearchSpec",
     "check_slopes",
     "lattice_speed",
+    "midpoint",
     "range_from_spec",
     "segments",
     "slope_list",

@@ -33,10 +33,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from uavland.errors import ParameterError
-from uavland.physics import Physics
-from uavland.simulation import DEFAULT_DT
+from uavland.landing import LandingSpec
 from uavland.sweep.boundary import _Session, prototype_task
-from uavland.sweep.executors import SweepExecutor
 from uavland.sweep.grid import (
     _cells,
     _settings_plain,
@@ -44,12 +42,11 @@ from uavland.sweep.grid import (
     grid_speeds,
     speeds_from,
 )
-from uavland.sweep.landing import DURATION_S, FAILED, SETTLE_SPEED, SETTLE_TIME_S, STABLE
+from uavland.sweep.landing import FAILED, STABLE
 from uavland.sweep.lattice import slope_list
+from uavland.sweep.options import SweepOptions, resolve
 from uavland.sweep.parameters import apply_parameters, parameter_path
-from uavland.sweep.progress import Progress
-from uavland.sweep.runner import DEFAULT_TIMEOUT_S, RunStats
-from uavland.sweep.store import ResultStore
+from uavland.sweep.runner import RunStats
 from uavland.sweep.tasks import (
     LandingTask,
     Task,
@@ -57,8 +54,6 @@ from uavland.sweep.tasks import (
     physics_dict,
     vehicle_params_dict,
 )
-from uavland.vehicle.model import Vehicle
-from uavland.vehicle.params import VehicleParams
 
 #: Confidence level of the interval of each cell's probability.
 CONFIDENCE = 0.95
@@ -283,33 +278,24 @@ class ProbabilityMap:
 
 
 def stability_probability(
-    vehicle: Vehicle | VehicleParams | Mapping[str, Any] | None = None,
+    spec: LandingSpec | None = None,
     slopes_deg: ArrayLike | None = None,
     vys_mps: ArrayLike | None = None,
     *,
     uncertain: Mapping[str, Distribution | str],
     samples: int = 32,
     seed: int = 0,
-    vz: float = 1.5,
-    gear: str = "adaptive",
-    physics: Physics | Mapping[str, Any] | None = None,
-    dt: float = DEFAULT_DT,
-    duration: float = DURATION_S,
-    settle_speed: float = SETTLE_SPEED,
-    settle_time: float = SETTLE_TIME_S,
+    options: SweepOptions | None = None,
     simulate_excluded: bool = False,
-    executor: str | SweepExecutor = "processes",
-    workers: int | None = None,
-    scheduler: str | None = None,
-    db: str | Path | ResultStore | None = None,
-    retry_failed: bool = False,
-    timeout: float | None = DEFAULT_TIMEOUT_S,
-    progress: bool | Progress | None = None,
+    **deprecated: Any,
 ) -> ProbabilityMap:
     """Monte Carlo over uncertain parameters: P(stable landing) per (slope, vy) cell.
 
     Args:
-        vehicle: The vehicle (default the paper's UAV).
+        spec: The nominal landing (:class:`~uavland.landing.LandingSpec`; default the paper's
+            UAV and physics); its descent speed is the nominal one when ``vz`` is not
+            uncertain. A vehicle here, and the old keywords, are deprecated
+            (:mod:`uavland.sweep.options`).
         slopes_deg: Rows [deg] (default 0 to 20 by 5).
         vys_mps: Columns [m/s] (default -15 to 15 by 1).
         uncertain: Parameter name -> distribution (a :class:`Uniform`, a :class:`Normal` or
@@ -317,22 +303,11 @@ def stability_probability(
             physics field (``contact.damping``) or ``vehicle.FIELD``.
         samples: Parameter sets drawn (the same in every cell).
         seed: Seed of the draws.
-        vz: Nominal descent speed [m/s] (when ``vz`` is not uncertain).
-        gear: As for :func:`~uavland.sweep.boundary.stability_boundary`, as are the rest.
-        physics: Nominal physics.
-        dt: Time step [s].
-        duration: Longest simulated time [s].
-        settle_speed: Early-stop speed [m/s or rad/s].
-        settle_time: Early-stop time [s].
+        options: How the landings run (:class:`~uavland.sweep.options.SweepOptions`).
         simulate_excluded: Simulate excluded points.
-        executor: Executor name or object.
-        workers: Worker count.
-        scheduler: Dask scheduler address.
-        db: Results store.
-        retry_failed: Retry stored failures once.
-        timeout: Wall-clock budget of one simulation [s].
-        progress: Progress bar.
+        **deprecated: The old keywords (see ``spec`` and ``options``).
     """
+    spec, options, _ = resolve("stability_probability", spec, options, deprecated)
     if isinstance(samples, bool) or int(samples) < 1:
         raise ParameterError("--samples", f"must be an integer >= 1, got {samples!r}")
     if not uncertain:
@@ -351,18 +326,10 @@ def stability_probability(
     )
     rng = np.random.default_rng(int(seed))
     draws = {name: d.sample(rng, int(samples)) for name, d in dists.items()}
-    base = prototype_task(
-        vehicle=vehicle,
-        physics=physics,
-        gear=gear,
-        vz=vz,
-        dt=dt,
-        duration=duration,
-        settle_speed=settle_speed,
-        settle_time=settle_time,
-    )
+    base = prototype_task(spec)
     assert isinstance(base, LandingTask)
-    ph0, ve0 = physics_dict(physics), vehicle_params_dict(vehicle)
+    vz = spec.vz
+    ph0, ve0 = physics_dict(spec.physics), vehicle_params_dict(spec.vehicle)
     parameter_sets: list[dict[str, float]] = []
     protos: list[LandingTask] = []
     for k in range(int(samples)):
@@ -376,7 +343,7 @@ def stability_probability(
     for k, proto in enumerate(protos):
         for (i, j), task in _cells(proto, slopes, vys, proto.vz, simulate_excluded).items():
             cells[i, j, k] = task
-    with _Session(executor, workers, scheduler, db, timeout, retry_failed, progress) as session:
+    with _Session(options) as session:
         results = session.runner.map([t for t in cells.values() if t is not None])
         stats = session.runner.stats
         where = session.executor.describe()  # type: ignore[union-attr]

@@ -22,7 +22,7 @@ from typing import Any
 
 from uavland.errors import ParameterError
 from uavland.sweep.landing import STABLE, exclusion_edge, upslope_trend_vy
-from uavland.sweep.lattice import DECIMALS, EXCLUDED, lattice_speed, segments, stable_runs
+from uavland.sweep.lattice import EXCLUDED, lattice_speed, midpoint, segments, stable_runs
 from uavland.sweep.runner import RunStats
 
 
@@ -141,7 +141,7 @@ def summarise(
         if (known[a] == STABLE) != (known[b] == STABLE):
             transitions.append(
                 Transition(
-                    vy_mps=round(0.5 * (speed[a] + speed[b]), DECIMALS + 1),
+                    vy_mps=midpoint(speed[a], speed[b]),
                     vy_below_mps=speed[a],
                     vy_above_mps=speed[b],
                     below=known[a],

@@ -27,15 +27,13 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 from uavland.errors import ParameterError
 from uavland.landing import FAILED, SCAN_MPS, STABLE, LandingSpec
 from uavland.sweep.boundary import RESOLUTION_MPS, _Session, lattice_speed
-from uavland.sweep.executors import SweepExecutor
-from uavland.sweep.progress import Progress
-from uavland.sweep.runner import DEFAULT_TIMEOUT_S, RunStats, Search
-from uavland.sweep.store import ResultStore
+from uavland.sweep.lattice import midpoint
+from uavland.sweep.options import SweepOptions
+from uavland.sweep.runner import RunStats, Search
 from uavland.sweep.tasks import FunctionTask, LandingTask
 
 #: Default highest speed searched, abs(vy) [m/s]: the paper's range.
@@ -152,7 +150,7 @@ def first_transition_search(
     return FirstTransition(
         slope_deg=float(slope_deg),
         sign=sign,
-        boundary_mps=None if below is None or above is None else 0.5 * (below + above),
+        boundary_mps=(None if below is None or above is None else midpoint(below, above)),
         vy_below_mps=below,
         vy_above_mps=above,
         points=tuple(points),
@@ -169,13 +167,7 @@ def first_transitions(
     vy_max: float = VY_MAX_MPS,
     resolution: float = RESOLUTION_MPS,
     scan: float = SCAN_MPS,
-    executor: str | SweepExecutor = "processes",
-    workers: int | None = None,
-    scheduler: str | None = None,
-    db: str | Path | ResultStore | None = None,
-    retry_failed: bool = False,
-    timeout: float | None = DEFAULT_TIMEOUT_S,
-    progress: bool | Progress | None = None,
+    options: SweepOptions | None = None,
     on_result: Callable[[int, FirstTransition], None] | None = None,
 ) -> tuple[list[FirstTransition], RunStats]:
     """The first transition of each spec at one slope, searched together on one runner.
@@ -187,13 +179,8 @@ def first_transitions(
         vy_max: Highest speed searched, abs(vy) [m/s].
         resolution: Lattice step [m/s].
         scan: Scan step [m/s].
-        executor: ``"processes"``, ``"dask"``, ``"inline"`` or a SweepExecutor.
-        workers: Worker count (default one per core).
-        scheduler: Dask scheduler address (``executor="dask"``).
-        db: Results store (a path or an open ResultStore); rerunning resumes from it.
-        retry_failed: Run the store's failed results once more.
-        timeout: Wall-clock budget of one landing [s].
-        progress: Show a progress bar (None: on an interactive terminal outside CI).
+        options: How the landings run (:class:`~uavland.sweep.options.SweepOptions`; default
+            its defaults: processes, one per core).
         on_result: Called with (index in ``specs``, its answer) as each search ends.
 
     Returns:
@@ -201,7 +188,7 @@ def first_transitions(
     """
     check_search(sign, vy_max, resolution, scan)
     protos = [LandingTask.from_spec(spec, float(slope_deg), 0.0) for spec in specs]
-    with _Session(executor, workers, scheduler, db, timeout, retry_failed, progress) as session:
+    with _Session(options if options is not None else SweepOptions()) as session:
         spare = max(1, session.executor.workers // max(1, len(protos)))  # type: ignore[union-attr]
 
         def search(i: int) -> Search[FirstTransition]:
