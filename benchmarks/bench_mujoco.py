@@ -42,7 +42,8 @@ from typing import Any
 import numpy as np
 
 import uavland as ul
-from uavland import kernel as K
+from uavland import kernel
+from uavland.layout import ContactOut
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _common import header_lines, machine_info, now_iso, print_json, versions  # noqa: E402
@@ -80,7 +81,9 @@ def uavland_drop(dt: float, duration: float) -> dict[str, Any]:
         None, ul.Flat(), vz=TOUCHDOWN_SPEED, duration=duration, dt=dt, log_rate=1.0 / dt
     )
     tr = result.trajectory
-    fn_applied = tr.contact[:, :, K.C_FNAPP] * tr.contact[:, :, K.C_NZ]
+    fn_applied = (
+        tr.contact[:, :, ContactOut.APPLIED_NORMAL_FORCE] * tr.contact[:, :, ContactOut.NORMAL_Z]
+    )
     return {
         **drop_figures(
             tr.time,
@@ -102,9 +105,10 @@ def mujoco_drop(dt: float, duration: float) -> dict[str, Any]:
         vehicle, ul.Flat(), ph, dt=dt, targets=adaptation.motor_targets(vehicle)
     )
     # the footpad's normal effective mass at rest, from uavland's Delassus matrix
-    K.kinematics(q0, np.zeros(vehicle.nv), sim_paper._ints, sim_paper._reals, sim_paper._work)
-    sim_paper.refresh_effective_masses(q0)
-    g_n = float(sim_paper._ginv[2, 2])
+    engine = sim_paper.engine_arrays()
+    kernel.kinematics(q0, np.zeros(vehicle.nv), *engine.arrays)
+    sim_paper.refresh_effective_masses(q0, engine=engine)
+    g_n = float(engine.contact_inverse_mass[2, 2])
     n = vehicle.n_footpads
     weight = vehicle.total_mass * ph.gravity
     static = (weight / (n * ph.contact.stiffness)) ** (2.0 / 3.0)

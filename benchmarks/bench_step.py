@@ -47,7 +47,8 @@ import pinocchio as pin
 
 import uavland as ul
 from uavland import aba as compiled
-from uavland import kernel as K
+from uavland import kernel
+from uavland.layout import ContactOut, Energy, Header
 from uavland.simulation import (
     CONTACT_PROXIMITY_M,
     EFFECTIVE_MASS_REFRESH_S,
@@ -406,8 +407,7 @@ def profile_pieces(
 ) -> dict[str, float]:
     """us per call of each piece of run()'s step (on copies; nothing is kept)."""
     model, data = sim.model, sim.data
-    ints, reals = sim._ints, sim._reals
-    work = sim._work.copy()
+    ints, reals, work = sim.engine_arrays().arrays
     out: dict[str, float] = {}
     # The compiled path: n steps in one call, from the standing state.
     packed = np.concatenate([q, v, np.zeros(model.nv)])
@@ -432,7 +432,7 @@ def profile_pieces(
     t0 = time.perf_counter()
     _compute_loop(packed, acc, ints, reals, work, n)
     out["compiled_compute"] = (time.perf_counter() - t0) / n * 1e6
-    out["substeps_standing"] = float(work[ints[K.W_ENERGY] + K.E_NSUB])
+    out["substeps_standing"] = float(work[ints[Header.W_ENERGY] + Energy.SUBSTEPS])
     tau = np.zeros(model.nv)
     _aba_loop(q.copy(), v.copy(), tau, acc, ints, reals, work, 10)
     t0 = time.perf_counter()
@@ -440,7 +440,7 @@ def profile_pieces(
     out["compiled_aba"] = (time.perf_counter() - t0) / n * 1e6
     t0 = time.perf_counter()
     for _ in range(n):
-        K.kinematics(q, v, ints, reals, work)
+        kernel.kinematics(q, v, ints, reals, work)
     out["kernel.kinematics_call"] = (time.perf_counter() - t0) / n * 1e6
     noop = _noop6
     t0 = time.perf_counter()
@@ -465,15 +465,15 @@ def profile_pieces(
     out["refresh.computeMinverse"] = (time.perf_counter() - t0) / nr * 1e6
 
     pts, jac = getattr(sim, "_contact_points", None), getattr(sim, "_jac", None)
-    if hasattr(K, "point_jacobians") and pts is not None and jac is not None:
+    if hasattr(kernel, "point_jacobians") and pts is not None and jac is not None:
         t0 = time.perf_counter()
         for _ in range(nr):
-            K.point_jacobians(ints, reals, work, pts, jac)
+            kernel.point_jacobians(ints, reals, work, pts, jac)
         out["refresh.point_jacobians"] = (time.perf_counter() - t0) / nr * 1e6
 
     cout = getattr(sim, "_cout", None)
     if cout is not None:
-        depth = K.C_DEPTH
+        depth = ContactOut.DEPTH
         t0 = time.perf_counter()
         for _ in range(nr):
             bool(np.any(cout[:, depth] > -CONTACT_PROXIMITY_M))
@@ -512,8 +512,9 @@ def main(argv: list[str] | None = None) -> int:
     sim_pin = build_uavland(dt, dynamics="pinocchio")[2]
     q_st, v_st = standing_state(sim, q0)
     tau_st = np.zeros(sim.model.nv)
-    K.kinematics(q_st, v_st, sim._ints, sim._reals, sim._work)
-    K.stage_forces(q_st, v_st, tau_st, sim._ints, sim._reals, sim._work, False)  # standing tau
+    engine = sim.engine_arrays()
+    kernel.kinematics(q_st, v_st, *engine.arrays)
+    kernel.stage_forces(q_st, v_st, tau_st, *engine.arrays, False)  # standing tau
     log_every = max(1, int(round(1.0 / (LOG_RATE_HZ * dt))))
     refresh_every = max(1, int(round(EFFECTIVE_MASS_REFRESH_S / dt)))
     checks: dict[str, Any] = {

@@ -38,7 +38,9 @@ from uavland.trajectory import Trajectory
 from uavland.vehicle import LegGeometry, Vehicle, VehicleParams, save_urdf, write_urdf
 
 # Before any compiled function runs: drop numba's cached copies if a compiled module changed.
-_jitcache.refresh([_sys.modules[name] for name in _jitcache.COMPILED_MODULES])
+_jitcache.refresh(
+    [_sys.modules[name] for name in _jitcache.COMPILED_MODULES + _jitcache.LAYOUT_MODULES]
+)
 
 #: Names served by uavland.sweep, imported on first use (the sweep machinery: executors,
 #: the SQLite store, Dask glue) so that ``import uavland`` stays light.

@@ -31,6 +31,9 @@ COMPILED_MODULES = (
     "uavland.aba",
     "uavland.stability",
 )
+#: Modules whose sources the compiled functions read at compile time without compiling
+#: anything themselves (the layout's constants are frozen into the machine code).
+LAYOUT_MODULES = ("uavland.layout",)
 #: Marker file written in each cache directory.
 MARKER = "uavland-jit-sources.sha256"
 #: Suffixes of numba's cache files (index and data).

@@ -30,7 +30,8 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from uavland import kernel as K
+from uavland import kernel
+from uavland.layout import ENERGY_WIDTH, Energy, Header, Param
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -42,37 +43,37 @@ def _motion_terms(
     From the kinematics in ``work``: V_j = (v_O, omega) with v_O the velocity of the body's
     point at the world origin; c_j = V_j x (V_j - V_parent) (zero for the free-flyer root).
     """
-    nj = ints[K.H_NJ]
-    nv = ints[K.H_NV]
-    parent = ints[ints[K.I_PARENT] : ints[K.I_PARENT] + nj]
-    jtype = ints[ints[K.I_JTYPE] : ints[K.I_JTYPE] + nj]
-    idxv = ints[ints[K.I_IDXV] : ints[K.I_IDXV] + nj]
-    axis = reals[ints[K.R_AXIS] : ints[K.R_AXIS] + 3 * nj]
-    rot = work[ints[K.W_ROT] : ints[K.W_ROT] + 9 * nj]
-    pos = work[ints[K.W_POS] : ints[K.W_POS] + 3 * nj]
-    om = work[ints[K.W_OMEGA] : ints[K.W_OMEGA] + 3 * nj]
-    vel = work[ints[K.W_VEL] : ints[K.W_VEL] + 3 * nj]
-    V = work[ints[K.W_SV] : ints[K.W_SV] + 6 * nj]
-    C = work[ints[K.W_SC] : ints[K.W_SC] + 6 * nj]
-    S = work[ints[K.W_S] : ints[K.W_S] + 6 * nv]
+    nj = ints[Header.N_JOINTS]
+    nv = ints[Header.NV]
+    parent = ints[ints[Header.I_PARENT] : ints[Header.I_PARENT] + nj]
+    jtype = ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj]
+    idxv = ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj]
+    axis = reals[ints[Header.R_JOINT_AXIS] : ints[Header.R_JOINT_AXIS] + 3 * nj]
+    rot = work[ints[Header.W_JOINT_ROT] : ints[Header.W_JOINT_ROT] + 9 * nj]
+    pos = work[ints[Header.W_JOINT_POS] : ints[Header.W_JOINT_POS] + 3 * nj]
+    om = work[ints[Header.W_JOINT_OMEGA] : ints[Header.W_JOINT_OMEGA] + 3 * nj]
+    vel = work[ints[Header.W_JOINT_VEL] : ints[Header.W_JOINT_VEL] + 3 * nj]
+    V = work[ints[Header.W_SPATIAL_VEL] : ints[Header.W_SPATIAL_VEL] + 6 * nj]
+    C = work[ints[Header.W_SPATIAL_BIAS_ACC] : ints[Header.W_SPATIAL_BIAS_ACC] + 6 * nj]
+    S = work[ints[Header.W_ABA_S] : ints[Header.W_ABA_S] + 6 * nv]
     for j in range(1, nj):
         r3 = 3 * j
         r9 = 9 * j
         o6 = 6 * j
         wx, wy, wz = om[r3], om[r3 + 1], om[r3 + 2]
         px, py, pz = pos[r3], pos[r3 + 1], pos[r3 + 2]
-        cx, cy, cz = K._cross(px, py, pz, wx, wy, wz)
+        cx, cy, cz = kernel._cross(px, py, pz, wx, wy, wz)
         vox, voy, voz = vel[r3] + cx, vel[r3 + 1] + cy, vel[r3 + 2] + cz  # velocity at origin
         V[o6], V[o6 + 1], V[o6 + 2], V[o6 + 3], V[o6 + 4], V[o6 + 5] = vox, voy, voz, wx, wy, wz
         iv = idxv[j]
-        if jtype[j] == K.J_FREEFLYER:
+        if jtype[j] == kernel.J_FREEFLYER:
             for k in range(3):
                 rx, ry, rz = rot[r9 + k], rot[r9 + 3 + k], rot[r9 + 6 + k]  # column k of R
                 s0 = 6 * (iv + k)
                 S[s0], S[s0 + 1], S[s0 + 2] = rx, ry, rz
                 S[s0 + 3], S[s0 + 4], S[s0 + 5] = 0.0, 0.0, 0.0
                 s1 = 6 * (iv + 3 + k)
-                ax_, ay_, az_ = K._cross(px, py, pz, rx, ry, rz)
+                ax_, ay_, az_ = kernel._cross(px, py, pz, rx, ry, rz)
                 S[s1], S[s1 + 1], S[s1 + 2] = ax_, ay_, az_
                 S[s1 + 3], S[s1 + 4], S[s1 + 5] = rx, ry, rz
             for k in range(6):
@@ -83,8 +84,8 @@ def _motion_terms(
         uy = rot[r9 + 3] * ax + rot[r9 + 4] * ay + rot[r9 + 5] * az
         uz = rot[r9 + 6] * ax + rot[r9 + 7] * ay + rot[r9 + 8] * az
         s0 = 6 * iv
-        if jtype[j] == K.J_REVOLUTE:
-            sx, sy, sz = K._cross(px, py, pz, ux, uy, uz)
+        if jtype[j] == kernel.J_REVOLUTE:
+            sx, sy, sz = kernel._cross(px, py, pz, ux, uy, uz)
             S[s0], S[s0 + 1], S[s0 + 2] = sx, sy, sz
             S[s0 + 3], S[s0 + 4], S[s0 + 5] = ux, uy, uz
         else:
@@ -94,9 +95,9 @@ def _motion_terms(
         o6p = 6 * parent[j]
         dlx, dly, dlz = vox - V[o6p], voy - V[o6p + 1], voz - V[o6p + 2]
         dax, day, daz = wx - V[o6p + 3], wy - V[o6p + 4], wz - V[o6p + 5]
-        t1x, t1y, t1z = K._cross(wx, wy, wz, dlx, dly, dlz)
-        t2x, t2y, t2z = K._cross(vox, voy, voz, dax, day, daz)
-        t3x, t3y, t3z = K._cross(wx, wy, wz, dax, day, daz)
+        t1x, t1y, t1z = kernel._cross(wx, wy, wz, dlx, dly, dlz)
+        t2x, t2y, t2z = kernel._cross(vox, voy, voz, dax, day, daz)
+        t3x, t3y, t3z = kernel._cross(wx, wy, wz, dax, day, daz)
         C[o6], C[o6 + 1], C[o6 + 2] = t1x + t2x, t1y + t2y, t1z + t2z
         C[o6 + 3], C[o6 + 4], C[o6 + 5] = t3x, t3y, t3z
 
@@ -112,28 +113,28 @@ def aba_world(
     work: NDArray[np.float64],
 ) -> None:
     """Set a to ABA(q, v, tau), from the world kinematics already in ``work`` (at q, v)."""
-    nj = ints[K.H_NJ]
-    nv = ints[K.H_NV]
-    parent = ints[ints[K.I_PARENT] : ints[K.I_PARENT] + nj]
-    jtype = ints[ints[K.I_JTYPE] : ints[K.I_JTYPE] + nj]
-    idxv = ints[ints[K.I_IDXV] : ints[K.I_IDXV] + nj]
-    inertia = reals[ints[K.R_INERTIA] : ints[K.R_INERTIA] + 13 * nj]
-    arm = reals[ints[K.R_ARMATURE] : ints[K.R_ARMATURE] + nv]
-    grav = reals[ints[K.R_GRAVITY] : ints[K.R_GRAVITY] + 3]
-    rot = work[ints[K.W_ROT] : ints[K.W_ROT] + 9 * nj]
-    pos = work[ints[K.W_POS] : ints[K.W_POS] + 3 * nj]
-    om = work[ints[K.W_OMEGA] : ints[K.W_OMEGA] + 3 * nj]
-    IA = work[ints[K.W_IA] : ints[K.W_IA] + 36 * nj]
-    pA = work[ints[K.W_PA] : ints[K.W_PA] + 6 * nj]
-    V = work[ints[K.W_SV] : ints[K.W_SV] + 6 * nj]
-    C = work[ints[K.W_SC] : ints[K.W_SC] + 6 * nj]
-    A = work[ints[K.W_SA] : ints[K.W_SA] + 6 * nj]
-    S = work[ints[K.W_S] : ints[K.W_S] + 6 * nv]
-    U = work[ints[K.W_U] : ints[K.W_U] + 6 * nv]
-    dinv = work[ints[K.W_DINV] : ints[K.W_DINV] + nv]
-    uu = work[ints[K.W_UU] : ints[K.W_UU] + nv]
-    droot = work[ints[K.W_DROOT] : ints[K.W_DROOT] + 36].reshape(6, 6)
-    tmp = ints[K.W_TMP]
+    nj = ints[Header.N_JOINTS]
+    nv = ints[Header.NV]
+    parent = ints[ints[Header.I_PARENT] : ints[Header.I_PARENT] + nj]
+    jtype = ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj]
+    idxv = ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj]
+    inertia = reals[ints[Header.R_INERTIA] : ints[Header.R_INERTIA] + 13 * nj]
+    arm = reals[ints[Header.R_ARMATURE] : ints[Header.R_ARMATURE] + nv]
+    grav = reals[ints[Header.R_GRAVITY] : ints[Header.R_GRAVITY] + 3]
+    rot = work[ints[Header.W_JOINT_ROT] : ints[Header.W_JOINT_ROT] + 9 * nj]
+    pos = work[ints[Header.W_JOINT_POS] : ints[Header.W_JOINT_POS] + 3 * nj]
+    om = work[ints[Header.W_JOINT_OMEGA] : ints[Header.W_JOINT_OMEGA] + 3 * nj]
+    IA = work[ints[Header.W_ABA_IA] : ints[Header.W_ABA_IA] + 36 * nj]
+    pA = work[ints[Header.W_ABA_PA] : ints[Header.W_ABA_PA] + 6 * nj]
+    V = work[ints[Header.W_SPATIAL_VEL] : ints[Header.W_SPATIAL_VEL] + 6 * nj]
+    C = work[ints[Header.W_SPATIAL_BIAS_ACC] : ints[Header.W_SPATIAL_BIAS_ACC] + 6 * nj]
+    A = work[ints[Header.W_SPATIAL_ACC] : ints[Header.W_SPATIAL_ACC] + 6 * nj]
+    S = work[ints[Header.W_ABA_S] : ints[Header.W_ABA_S] + 6 * nv]
+    U = work[ints[Header.W_ABA_U] : ints[Header.W_ABA_U] + 6 * nv]
+    dinv = work[ints[Header.W_ABA_DINV] : ints[Header.W_ABA_DINV] + nv]
+    uu = work[ints[Header.W_ABA_UU] : ints[Header.W_ABA_UU] + nv]
+    droot = work[ints[Header.W_ABA_DROOT] : ints[Header.W_ABA_DROOT] + 36].reshape(6, 6)
+    tmp = ints[Header.W_SCRATCH]
     h = work[tmp + 18 : tmp + 24]
     iw = work[tmp + 24 : tmp + 33]
     rhs = work[tmp + 33 : tmp + 39]
@@ -191,9 +192,9 @@ def aba_world(
                 s += M[6 * r + c] * V[o6 + c]
             h[r] = s
         # bias force V x* h = (w x f, w x n + vo x f)
-        fx, fy, fz = K._cross(wx, wy, wz, h[0], h[1], h[2])
-        nx, ny, nz = K._cross(wx, wy, wz, h[3], h[4], h[5])
-        ex, ey, ez = K._cross(vox, voy, voz, h[0], h[1], h[2])
+        fx, fy, fz = kernel._cross(wx, wy, wz, h[0], h[1], h[2])
+        nx, ny, nz = kernel._cross(wx, wy, wz, h[3], h[4], h[5])
+        ex, ey, ez = kernel._cross(vox, voy, voz, h[0], h[1], h[2])
         pA[o6], pA[o6 + 1], pA[o6 + 2] = fx, fy, fz
         pA[o6 + 3], pA[o6 + 4], pA[o6 + 5] = nx + ex, ny + ey, nz + ez
     # ---- pass 2: articulated inertias and bias forces, leaves to root
@@ -202,7 +203,7 @@ def aba_world(
         o36 = 36 * j
         iv = idxv[j]
         Ij = IA[o36 : o36 + 36]
-        if jtype[j] == K.J_FREEFLYER:
+        if jtype[j] == kernel.J_FREEFLYER:
             for k in range(6):
                 s0 = 6 * (iv + k)
                 for r in range(6):
@@ -255,7 +256,7 @@ def aba_world(
     for j in range(1, nj):
         o6 = 6 * j
         iv = idxv[j]
-        if jtype[j] == K.J_FREEFLYER:
+        if jtype[j] == kernel.J_FREEFLYER:
             # A_0 = -gravity (linear part), so that gravity enters through the bias alone
             g0, g1, g2 = -grav[0], -grav[1], -grav[2]
             for k in range(6):
@@ -335,24 +336,24 @@ def resolve_contacts(
     (U, D^-1 and the root's Cholesky factor) of the last :func:`aba_world` call, which depends
     on the configuration only: two light passes over the tree, no velocity terms, no gravity.
     """
-    nj = ints[K.H_NJ]
-    nv = ints[K.H_NV]
-    nc = ints[K.H_NC]
-    npt = ints[K.H_NPT]
-    parent = ints[ints[K.I_PARENT] : ints[K.I_PARENT] + nj]
-    jtype = ints[ints[K.I_JTYPE] : ints[K.I_JTYPE] + nj]
-    idxv = ints[ints[K.I_IDXV] : ints[K.I_IDXV] + nj]
-    cpt = ints[ints[K.I_CPT] : ints[K.I_CPT] + nc]
-    ptj = ints[ints[K.I_PTJOINT] : ints[K.I_PTJOINT] + npt]
-    ppos = work[ints[K.W_PTPOS] : ints[K.W_PTPOS] + 3 * npt]
-    S = work[ints[K.W_S] : ints[K.W_S] + 6 * nv]
-    U = work[ints[K.W_U] : ints[K.W_U] + 6 * nv]
-    dinv = work[ints[K.W_DINV] : ints[K.W_DINV] + nv]
-    droot = work[ints[K.W_DROOT] : ints[K.W_DROOT] + 36].reshape(6, 6)
-    pA = work[ints[K.W_PA2] : ints[K.W_PA2] + 6 * nj]
-    A = work[ints[K.W_A2] : ints[K.W_A2] + 6 * nj]
-    uu = work[ints[K.W_UU2] : ints[K.W_UU2] + nv]
-    rhs = work[ints[K.W_TMP] + 39 : ints[K.W_TMP] + 45]
+    nj = ints[Header.N_JOINTS]
+    nv = ints[Header.NV]
+    nc = ints[Header.N_CONTACTS]
+    npt = ints[Header.N_POINTS]
+    parent = ints[ints[Header.I_PARENT] : ints[Header.I_PARENT] + nj]
+    jtype = ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj]
+    idxv = ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj]
+    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
+    ptj = ints[ints[Header.I_POINT_JOINT] : ints[Header.I_POINT_JOINT] + npt]
+    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
+    S = work[ints[Header.W_ABA_S] : ints[Header.W_ABA_S] + 6 * nv]
+    U = work[ints[Header.W_ABA_U] : ints[Header.W_ABA_U] + 6 * nv]
+    dinv = work[ints[Header.W_ABA_DINV] : ints[Header.W_ABA_DINV] + nv]
+    droot = work[ints[Header.W_ABA_DROOT] : ints[Header.W_ABA_DROOT] + 36].reshape(6, 6)
+    pA = work[ints[Header.W_SOLVE_PA] : ints[Header.W_SOLVE_PA] + 6 * nj]
+    A = work[ints[Header.W_SOLVE_SPATIAL_ACC] : ints[Header.W_SOLVE_SPATIAL_ACC] + 6 * nj]
+    uu = work[ints[Header.W_SOLVE_UU] : ints[Header.W_SOLVE_UU] + nv]
+    rhs = work[ints[Header.W_SCRATCH] + 39 : ints[Header.W_SCRATCH] + 45]
     for k in range(6 * nj):
         pA[k] = 0.0
     # external spatial forces at the world origin (f, p x f), with ABA's sign: p = -f_ext
@@ -360,7 +361,7 @@ def resolve_contacts(
         i = cpt[c]
         o6 = 6 * ptj[i]
         fx, fy, fz = forces[3 * c], forces[3 * c + 1], forces[3 * c + 2]
-        mx, my, mz = K._cross(ppos[3 * i], ppos[3 * i + 1], ppos[3 * i + 2], fx, fy, fz)
+        mx, my, mz = kernel._cross(ppos[3 * i], ppos[3 * i + 1], ppos[3 * i + 2], fx, fy, fz)
         pA[o6] -= fx
         pA[o6 + 1] -= fy
         pA[o6 + 2] -= fz
@@ -371,7 +372,7 @@ def resolve_contacts(
     for j in range(nj - 1, 0, -1):
         o6 = 6 * j
         iv = idxv[j]
-        if jtype[j] == K.J_FREEFLYER:
+        if jtype[j] == kernel.J_FREEFLYER:
             root = j
             for k in range(6):
                 s0 = 6 * (iv + k)
@@ -432,19 +433,19 @@ def spatial_accelerations(
     compiled path.
     """
     _motion_terms(ints, reals, work)
-    nj = ints[K.H_NJ]
-    nv = ints[K.H_NV]
-    parent = ints[ints[K.I_PARENT] : ints[K.I_PARENT] + nj]
-    jtype = ints[ints[K.I_JTYPE] : ints[K.I_JTYPE] + nj]
-    idxv = ints[ints[K.I_IDXV] : ints[K.I_IDXV] + nj]
-    grav = reals[ints[K.R_GRAVITY] : ints[K.R_GRAVITY] + 3]
-    C = work[ints[K.W_SC] : ints[K.W_SC] + 6 * nj]
-    A = work[ints[K.W_SA] : ints[K.W_SA] + 6 * nj]
-    S = work[ints[K.W_S] : ints[K.W_S] + 6 * nv]
+    nj = ints[Header.N_JOINTS]
+    nv = ints[Header.NV]
+    parent = ints[ints[Header.I_PARENT] : ints[Header.I_PARENT] + nj]
+    jtype = ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj]
+    idxv = ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj]
+    grav = reals[ints[Header.R_GRAVITY] : ints[Header.R_GRAVITY] + 3]
+    C = work[ints[Header.W_SPATIAL_BIAS_ACC] : ints[Header.W_SPATIAL_BIAS_ACC] + 6 * nj]
+    A = work[ints[Header.W_SPATIAL_ACC] : ints[Header.W_SPATIAL_ACC] + 6 * nj]
+    S = work[ints[Header.W_ABA_S] : ints[Header.W_ABA_S] + 6 * nv]
     for j in range(1, nj):
         o6 = 6 * j
         iv = idxv[j]
-        if jtype[j] == K.J_FREEFLYER:
+        if jtype[j] == kernel.J_FREEFLYER:
             A[o6], A[o6 + 1], A[o6 + 2] = -grav[0], -grav[1], -grav[2]
             A[o6 + 3], A[o6 + 4], A[o6 + 5] = 0.0, 0.0, 0.0
             for k in range(6):
@@ -474,31 +475,41 @@ def compute(
     (:func:`uavland.kernel.stage_contacts`), and a = a_nc + M^-1 tau_c. ``tau`` is left as
     the contact-free generalized force. Returns the status of the guards.
     """
-    nq = ints[K.H_NQ]
-    nv = ints[K.H_NV]
+    nq = ints[Header.NQ]
+    nv = ints[Header.NV]
     q = state[:nq]
     v = state[nq : nq + nv]
     tau = state[nq + nv : nq + 2 * nv]
-    status = K.stage_forces(q, v, tau, ints, reals, work, advanced)
-    if status != K.STATUS_OK:
+    status = kernel.stage_forces(q, v, tau, ints, reals, work, advanced)
+    if status != kernel.STATUS_OK:
         return status
     aba_world(q, v, tau, a, ints, reals, work)
-    if ints[K.H_NC] == 0:
-        return K.STATUS_OK
-    K.foot_accelerations(ints, reals, work)
-    if K.stage_contacts(ints, reals, work):
+    if ints[Header.N_CONTACTS] == 0:
+        return kernel.STATUS_OK
+    kernel.foot_accelerations(ints, reals, work)
+    if kernel.stage_contacts(ints, reals, work):
         # a += M^-1 J^T (mean contact forces); then the position correction dq = M^-1 J^T c
-        acc2 = work[ints[K.W_ACC2] : ints[K.W_ACC2] + nv]
-        nc3 = 3 * ints[K.H_NC]
-        resolve_contacts(ints, work, work[ints[K.W_CF1] : ints[K.W_CF1] + nc3], acc2)
-        dt = reals[ints[K.R_PARAMS] + K.P_DT]
+        acc2 = work[ints[Header.W_SOLVE_ACC] : ints[Header.W_SOLVE_ACC] + nv]
+        nc3 = 3 * ints[Header.N_CONTACTS]
+        resolve_contacts(
+            ints,
+            work,
+            work[ints[Header.W_CONTACT_FORCE] : ints[Header.W_CONTACT_FORCE] + nc3],
+            acc2,
+        )
+        dt = reals[ints[Header.R_PARAMS] + Param.DT]
         for i in range(nv):
             a[i] += acc2[i]
             acc2[i] = dt * a[i]  # the step's velocity change
-        if K.position_correction(ints, reals, work, acc2):
-            dq = work[ints[K.W_DQC] : ints[K.W_DQC] + nv]
-            resolve_contacts(ints, work, work[ints[K.W_CF2] : ints[K.W_CF2] + nc3], dq)
-    return K.STATUS_OK
+        if kernel.position_correction(ints, reals, work, acc2):
+            dq = work[ints[Header.W_POSITION_CORRECTION] : ints[Header.W_POSITION_CORRECTION] + nv]
+            resolve_contacts(
+                ints,
+                work,
+                work[ints[Header.W_CORRECTION_FORCE] : ints[Header.W_CORRECTION_FORCE] + nc3],
+                dq,
+            )
+    return kernel.STATUS_OK
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -517,15 +528,15 @@ def advance(
     without advancing sets up the run. Returns 0, or the number of steps taken when one failed
     (its status code is then in the energy slot ``E_STATUS``).
     """
-    nq = ints[K.H_NQ]
-    nv = ints[K.H_NV]
+    nq = ints[Header.NQ]
+    nv = ints[Header.NV]
     q = state[:nq]
     v = state[nq : nq + nv]
-    energy = work[ints[K.W_ENERGY] : ints[K.W_ENERGY] + K.E_WIDTH]
+    energy = work[ints[Header.W_ENERGY] : ints[Header.W_ENERGY] + ENERGY_WIDTH]
     for i in range(n):
-        K.stage_advance(q, v, a, ints, reals, work)
+        kernel.stage_advance(q, v, a, ints, reals, work)
         status = compute(state, a, ints, reals, work, True)
-        if status != K.STATUS_OK:
-            energy[K.E_STATUS] = status
+        if status != kernel.STATUS_OK:
+            energy[Energy.STATUS] = status
             return i + 1
     return 0

@@ -59,16 +59,9 @@ from uavland.contact import (
     normal_force_slopes_scalar,
     stribeck_scalar,
 )
+from uavland.layout import FRICTION_STATE_WIDTH, PEAK_WIDTH, ContactParam, FrictionState
 
-#: Width of a footpad's friction state: mode, anchor (3), slip direction (3), contact age.
-STATE_WIDTH = 8
-S_AGE = 7
 MODE_NONE, MODE_STICK, MODE_SLIP = -1.0, 0.0, 1.0
-#: Per footpad in the peaks array: the supremum of the normal law and its time, the largest
-#: mean normal force a step applied and its step's start, the largest depth and its time.
-PEAK_WIDTH = 6
-#: Per footpad in the touch array: the first touchdown and the last lift-off [s] (-1: none).
-TOUCH_WIDTH = 2
 #: Sub-steps are sized so that (sub-step) x (fastest contact rate) <= this [-]: the
 #: implicit midpoint rule then follows an exponential decay to 0.2 % per sub-step (its
 #: amplification (1 - x/2) / (1 + x/2) against exp(-x) at x = 0.25).
@@ -88,23 +81,6 @@ TRANSIENT_TIME_CONSTANTS = 8.0
 DEPTH_CHANGE_FRACTION = 0.02
 #: At most this many sub-steps per step (a cap on the cost of a very stiff contact).
 MAX_SUBSTEPS = 64
-# Indices of the parameter vector: the laws' parameters, then the sub-step control.
-(
-    P_K,
-    P_D,
-    P_HC,
-    P_LAW,
-    P_MUS,
-    P_MUM,
-    P_VM,
-    P_KT,
-    P_CT,
-    P_RATE,
-    P_RATE_SETTLED,
-    P_TRANSIENT,
-    P_LIGHT,
-) = range(13)
-N_CONTACT_PARAMS = 13
 #: A footpad is lightly loaded, and may lift off, below this share of the vehicle's weight per
 #: footpad (m g / n): its steps take the fine sub-steps [-].
 LIGHT_LOAD_FRACTION = 0.5
@@ -162,11 +138,12 @@ def substep_count(
     The rates of a footpad of inverse effective masses g_n (along the normal) and g_t (the
     sum of the tangential ones, an upper bound of the larger): its normal damping c_n g_n and
     stiffness sqrt(k_n g_n) at its state, and the pad's tangential c_t g_t and sqrt(k_t g_t).
-    Sub-steps of at most ``par[P_RATE]`` / rate while a footpad is in a transient (it touches
-    down in this step, its contact is younger than ``par[P_TRANSIENT]`` time constants, it
-    slides, its normal law ``law0`` at the state is below ``par[P_LIGHT]`` so that it may lift
+    Sub-steps of at most ``par[ContactParam.SUBSTEP_RATE]`` / rate while a footpad is in a
+    transient (it touches down in this step, its contact is younger than
+    ``par[ContactParam.TRANSIENT_TIME_CONSTANTS]`` time constants, it slides, its normal law
+    ``law0`` at the state is below ``par[ContactParam.LIGHT_LOAD]`` so that it may lift
     off, or its depth changes by more than ``DEPTH_CHANGE_FRACTION`` of itself in the step),
-    ``par[P_RATE_SETTLED]`` / rate otherwise (see the module docstring).
+    ``par[ContactParam.SETTLED_SUBSTEP_RATE]`` / rate otherwise (see the module docstring).
     """
     fastest = 0.0
     transient = False
@@ -181,29 +158,47 @@ def substep_count(
         # stiffness ahead, not the zero of a touchdown.
         u = rate0[c]
         if u > 0.0 and gn > 0.0:
-            reach = 1.25 * u * u / (par[P_K] * gn)  # the impact depth to the power 2.5
+            reach = (
+                1.25 * u * u / (par[ContactParam.STIFFNESS] * gn)
+            )  # the impact depth to the power 2.5
             if reach > d * d * math.sqrt(d):
                 d = reach**0.4
         _, kn, cn = normal_force_slopes_scalar(
-            d + 1e-12, u, par[P_K], par[P_D], par[P_HC], int(par[P_LAW])
+            d + 1e-12,
+            u,
+            par[ContactParam.STIFFNESS],
+            par[ContactParam.DAMPING],
+            par[ContactParam.HUNT_CROSSLEY],
+            int(par[ContactParam.LAW]),
         )
         rate = max(
             cn * gn,
-            par[P_CT] * gt,
+            par[ContactParam.TANGENTIAL_DAMPING] * gt,
             ELASTIC_WEIGHT * math.sqrt(kn * gn),
-            ELASTIC_WEIGHT * math.sqrt(par[P_KT] * gt),
+            ELASTIC_WEIGHT * math.sqrt(par[ContactParam.TANGENTIAL_STIFFNESS] * gt),
         )
         if rate > fastest:
             fastest = rate
-        s8 = STATE_WIDTH * c
+        s8 = FRICTION_STATE_WIDTH * c
         if (
             state[s8] != MODE_STICK  # touching down in this step, or sliding
-            or state[s8 + S_AGE] * rate < par[P_TRANSIENT]  # just touched down
-            or law0[c] < par[P_LIGHT]  # lightly loaded: may lift off
+            or state[s8 + FrictionState.AGE] * rate
+            < par[ContactParam.TRANSIENT_TIME_CONSTANTS]  # just touched down
+            or law0[c] < par[ContactParam.LIGHT_LOAD]  # lightly loaded: may lift off
             or abs(u) * dt > DEPTH_CHANGE_FRACTION * depth0[c]  # compressing or rebounding
         ):
             transient = True
-    n = int(math.ceil(dt * fastest / (par[P_RATE] if transient else par[P_RATE_SETTLED])))
+    n = int(
+        math.ceil(
+            dt
+            * fastest
+            / (
+                par[ContactParam.SUBSTEP_RATE]
+                if transient
+                else par[ContactParam.SETTLED_SUBSTEP_RATE]
+            )
+        )
+    )
     if n < 1:
         return 1
     return n if n < MAX_SUBSTEPS else MAX_SUBSTEPS
@@ -262,8 +257,13 @@ def footpads_step(
     """
     nc = depth0.size
     n3 = 3 * nc
-    kk, dd, hc, law = par[P_K], par[P_D], par[P_HC], int(par[P_LAW])
-    kt = par[P_KT]
+    kk, dd, hc, law = (
+        par[ContactParam.STIFFNESS],
+        par[ContactParam.DAMPING],
+        par[ContactParam.HUNT_CROSSLEY],
+        int(par[ContactParam.LAW]),
+    )
+    kt = par[ContactParam.TANGENTIAL_STIFFNESS]
     dp = scratch[0:n3]  # displacement of each centre since the step's start
     w = scratch[n3 : 2 * n3]  # velocity
     fprev = scratch[2 * n3 : 3 * n3]  # force of the last sub-step (the coupling)
@@ -274,14 +274,14 @@ def footpads_step(
         w[k] = vel[k]
         impulse[k] = 0.0
         moment[k] = 0.0
-    for k in range(STATE_WIDTH * nc):
+    for k in range(FRICTION_STATE_WIDTH * nc):
         state_next[k] = state[k]
     elastic = 0.0
     released = 0.0
     # ---- the state at the step's start: law values, friction state, first coupling forces
     for c in range(nc):
         o = 3 * c
-        s8 = STATE_WIDTH * c
+        s8 = FRICTION_STATE_WIDTH * c
         nx, ny, nz = nrm[o], nrm[o + 1], nrm[o + 2]
         depth = depth0[c]
         fprev[o] = fprev[o + 1] = fprev[o + 2] = 0.0
@@ -302,7 +302,7 @@ def footpads_step(
             peak[PEAK_WIDTH * c + 1] = t_start
         if state_next[s8] == MODE_NONE:  # in contact without a friction state: anchor here
             state_next[s8] = MODE_STICK
-            state_next[s8 + S_AGE] = 0.0
+            state_next[s8 + FrictionState.AGE] = 0.0
             for a in range(3):
                 state_next[s8 + 1 + a] = pos[o + a]
                 state_next[s8 + 4 + a] = 0.0
@@ -320,7 +320,7 @@ def footpads_step(
         t_sub = sub * h
         for c in range(nc):
             o = 3 * c
-            s8 = STATE_WIDTH * c
+            s8 = FRICTION_STATE_WIDTH * c
             nx, ny, nz = nrm[o], nrm[o + 1], nrm[o + 2]
             # contact-free acceleration plus the other footpads' pull through the vehicle
             ax, ay, az = acc[o], acc[o + 1], acc[o + 2]
@@ -361,7 +361,9 @@ def footpads_step(
                 rate = -_dot(nx, ny, nz, wx, wy, wz)
                 # the pad touches: its spring is unstretched, anchored where it touched
                 state_next[s8] = MODE_STICK
-                state_next[s8 + S_AGE] = -t_here  # the age at the step's end: dt - t_here
+                state_next[
+                    s8 + FrictionState.AGE
+                ] = -t_here  # the age at the step's end: dt - t_here
                 for a in range(3):
                     state_next[s8 + 1 + a] = pos[o + a] + dp[o + a]
                     state_next[s8 + 4 + a] = 0.0
@@ -442,11 +444,11 @@ def footpads_step(
             fprev[k] = fnow[k]
     for c in range(nc):
         o = 3 * c
-        s8 = STATE_WIDTH * c
+        s8 = FRICTION_STATE_WIDTH * c
         if state_next[s8] == MODE_NONE:
-            state_next[s8 + S_AGE] = 0.0
+            state_next[s8 + FrictionState.AGE] = 0.0
         else:
-            state_next[s8 + S_AGE] += dt
+            state_next[s8 + FrictionState.AGE] += dt
         fn_mean = _dot(nrm[o], nrm[o + 1], nrm[o + 2], impulse[o], impulse[o + 1], impulse[o + 2])
         fn_mean /= dt
         if fn_mean > peak[PEAK_WIDTH * c + 2]:
@@ -485,9 +487,16 @@ def _law_and_damping_power(
     """
     if depth <= 0.0:
         return 0.0, 0.0
-    kk = par[P_K]
+    kk = par[ContactParam.STIFFNESS]
     elastic = kk * depth * math.sqrt(depth)
-    law = normal_force_scalar(depth, rate, kk, par[P_D], par[P_HC], int(par[P_LAW]))
+    law = normal_force_scalar(
+        depth,
+        rate,
+        kk,
+        par[ContactParam.DAMPING],
+        par[ContactParam.HUNT_CROSSLEY],
+        int(par[ContactParam.LAW]),
+    )
     return law, (law - elastic) * rate
 
 
@@ -534,9 +543,13 @@ def _contact_substep(
     footpad's ``w``, ``dp`` and friction state ``st``.
     """
     o = 3 * c
-    s8 = STATE_WIDTH * c
-    mus, mum, vm = par[P_MUS], par[P_MUM], par[P_VM]
-    kt, ct = par[P_KT], par[P_CT]
+    s8 = FRICTION_STATE_WIDTH * c
+    mu_static, mu_sliding, stribeck_speed = (
+        par[ContactParam.MU_STATIC],
+        par[ContactParam.MU_SLIDING],
+        par[ContactParam.STRIBECK_SPEED],
+    )
+    kt, ct = par[ContactParam.TANGENTIAL_STIFFNESS], par[ContactParam.TANGENTIAL_DAMPING]
     # the pad's stretch and the tangential velocity
     zx, zy, zz = px - st[s8 + 1], py - st[s8 + 2], pz - st[s8 + 3]
     zn = zx * nx + zy * ny + zz * nz
@@ -594,7 +607,9 @@ def _contact_substep(
     if fn_mid > 0.0:
         # the limit: mu of the slider's speed over the last sub-step (mu_s from rest)
         sx, sy, sz = st[s8 + 4], st[s8 + 5], st[s8 + 6]
-        mu = stribeck_scalar(math.sqrt(sx * sx + sy * sy + sz * sz), mus, mum, vm)
+        mu = stribeck_scalar(
+            math.sqrt(sx * sx + sy * sy + sz * sz), mu_static, mu_sliding, stribeck_speed
+        )
         cap = mu * fn_mid
         ft2 = ftx * ftx + fty * fty + ftz * ftz
         if ft2 <= cap * cap:  # sticks over the sub-step

@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from uavland import kernel as K
+from uavland import kernel
 from uavland.errors import ParameterError
 
 
@@ -60,13 +60,13 @@ def rk4_reference(
     model = sim.model.copy()
     model.armature[:] = 0.0  # the armature is the implicit servo damping, not physics
     data = model.createData()
-    ints, reals = sim._ints.copy(), sim._reals.copy()
-    work = np.zeros_like(sim._work)
+    ints, reals, work = sim.engine_arrays().arrays
+    work[:] = 0.0
 
     def accel(q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
         tau = np.zeros(model.nv)
-        status = K.law_forces(q.copy(), v.copy(), tau, ints, reals, work)
-        if status != K.STATUS_OK:
+        status = kernel.law_forces(q.copy(), v.copy(), tau, ints, reals, work)
+        if status != kernel.STATUS_OK:
             from uavland.errors import SimulationDiverged
 
             raise SimulationDiverged("the RK4 reference met a non-finite or runaway state")

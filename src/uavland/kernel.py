@@ -49,14 +49,25 @@ from uavland.actuators import servo_torque_scalar
 from uavland.contact import normal_force_scalar, stribeck_scalar
 from uavland.contact_step import (
     MODE_NONE,
-    N_CONTACT_PARAMS,
-    PEAK_WIDTH,
-    STATE_WIDTH,
-    TOUCH_WIDTH,
     crossing_time,
     footpads_step,
     substep_count,
     touching_law,
+)
+from uavland.layout import (
+    ABSORBER_OUT_WIDTH,
+    CONTACT_OUT_WIDTH,
+    ENERGY_WIDTH,
+    FRICTION_STATE_WIDTH,
+    N_CONTACT_PARAMS,
+    PEAK_WIDTH,
+    TOUCH_WIDTH,
+    AbsorberOut,
+    Clock,
+    ContactOut,
+    Energy,
+    Header,
+    Param,
 )
 
 # Joint types understood by the kernel.
@@ -65,159 +76,18 @@ J_UNIVERSE, J_FREEFLYER, J_REVOLUTE, J_PRISMATIC = 0, 1, 2, 3
 T_FLAT, T_STEP, T_SLOPE, T_HEIGHTFIELD = 0, 1, 2, 3
 PRIM_WIDTH = 8
 
-# Header slots of the integer array: sizes (H_*), and offsets of integer (I_*), real (R_*)
-# and work (W_*) blocks.
-(
-    H_NJ,
-    H_NPT,
-    H_NC,
-    H_NA,
-    H_NS,
-    H_NPRIM,
-    H_HFNX,
-    H_HFNY,
-    H_NQ,
-    H_NV,
-    I_PARENT,
-    I_JTYPE,
-    I_IDXQ,
-    I_IDXV,
-    I_PTJOINT,
-    I_CPT,
-    I_AUP,
-    I_ALO,
-    I_SQ,
-    I_SV,
-    I_JFLAGS,
-    R_AXIS,
-    R_ROT,
-    R_TRANS,
-    R_PTLOC,
-    R_RADIUS,
-    R_AREST,
-    R_AMAX,
-    R_STARGET,
-    R_SKP,
-    R_SKD,
-    R_STMAX,
-    R_SFF,
-    R_PRIM,
-    R_HFX,
-    R_HFY,
-    R_HFZ,
-    R_PARAMS,
-    R_CPARAMS,
-    R_GINV,
-    R_INERTIA,
-    R_ARMATURE,
-    R_GRAVITY,
-    W_ROT,
-    W_POS,
-    W_OMEGA,
-    W_VEL,
-    W_F,
-    W_M,
-    W_PTPOS,
-    W_PTVEL,
-    W_PTF,
-    W_PTFD,
-    W_COUT,
-    W_AOUT,
-    W_ENERGY,
-    W_STAU,
-    W_IA,
-    W_PA,
-    W_SV,
-    W_SC,
-    W_SA,
-    W_S,
-    W_U,
-    W_DINV,
-    W_UU,
-    W_DROOT,
-    W_PA2,
-    W_A2,
-    W_UU2,
-    W_ACC2,
-    W_FACC,
-    W_CSTATE,
-    W_CNEXT,
-    W_PEAK,
-    W_TOUCH,
-    W_IMPULSE,
-    W_LAW0,
-    W_CSCRATCH,
-    W_CLOCK,
-    W_DQC,
-    W_CF1,
-    W_CF2,
-    W_TMP,
-    HEADER_SIZE,
-) = range(85)
-
-# Parameter slots (offset from R_PARAMS). The contact and friction parameters are a block of
-# their own (R_CPARAMS, in uavland.contact_step's order).
-P_AK, P_AD, P_AF0, P_AKS, P_ADS, P_VMAX, P_DT, P_THETA = range(8)
-N_PARAMS = 8
-
-# Per-contact outputs (offset within a contact's row of W_COUT), at the state of the last
-# computation: C_DEPTH, C_RATE, C_FN (the normal law K delta^1.5 + D delta_dot at the state,
-# clamped: the observable the paper plots), C_FNAPP and C_FTX..C_FTZ (the mean force the
-# step from this state applies: its impulse over dt, normal and tangential parts), C_SLIP
-# (tangential speed), C_ACTIVE (in contact at the state), C_NX..C_NZ (terrain normal), C_GT
-# (mean tangential inverse effective mass [1/kg]), C_MODE (friction: -1 none, 0 stick, 1 slide,
-# at the step's end).
-(
-    C_DEPTH,
-    C_RATE,
-    C_FN,
-    C_FTX,
-    C_FTY,
-    C_FTZ,
-    C_SLIP,
-    C_ACTIVE,
-    C_NX,
-    C_NY,
-    C_NZ,
-    C_GT,
-    C_FNAPP,
-    C_MODE,
-) = range(14)
-C_WIDTH = 14
-# Per-absorber outputs.
-A_STROKE, A_RATE, A_FORCE = range(3)
-A_WIDTH = 3
-# Energy slots: cumulative dissipation, contact elastic energy (normal and tangential), absorber
-# elastic energy, cumulative servo work, a status code, the offending coordinate of a failure,
-# the largest footpad depth (negative: clearance), the sub-steps of the last step, and the
-# energy the contacts dissipate over the step from the state (booked when the step is taken).
-(
-    E_DISS,
-    E_CONTACT,
-    E_ABSORBER,
-    E_SERVO_WORK,
-    E_STATUS,
-    E_BADINDEX,
-    E_MAXDEPTH,
-    E_NSUB,
-    E_CDISS_STEP,
-) = range(9)
-E_WIDTH = 9
-# The clock slots: the step count since the run began, and the time offset of the run.
-K_STEPS = 0
-K_WIDTH = 1
 
 STATUS_OK, STATUS_NONFINITE, STATUS_RUNAWAY = 0, 1, 2
 #: A free flyer's quaternion is an orientation while |q|^2 is within this of 1 [-]: far above
 #: the round-off of the step's renormalisation (1e-16) and of a quaternion written with seven
 #: digits (1e-7), far below a quaternion that lost its norm (an all-zero one: |q|^2 = 0).
 QUATERNION_NORM2_TOLERANCE = 1e-6
-#: The fixed part of the small scratch W_TMP (then 6 nj for point_increments).
+#: The fixed part of the small scratch Header.W_SCRATCH (then 6 nj for point_increments).
 TMP_FIXED = 51
 
 
 def tmp_size(nj: int) -> int:
-    """Size of the W_TMP block for nj joints."""
+    """Size of the Header.W_SCRATCH block for nj joints."""
     return TMP_FIXED + 6 * nj
 
 
@@ -232,7 +102,7 @@ FOOTPAD_SCRATCH = 15
 
 
 def contact_scratch_size(nc: int) -> int:
-    """Size of the W_CSCRATCH block for nc footpads."""
+    """Size of the Header.W_CONTACT_SCRATCH block for nc footpads."""
     return FOOTPAD_SCRATCH * nc + 9 + 13 * nc + 3 * nc
 
 
@@ -248,8 +118,8 @@ def _terrain(
     x: float, y: float, ints: NDArray[np.int64], reals: NDArray[np.float64]
 ) -> tuple[float, float, float]:
     """Height and gradient (h, dh/dx, dh/dy) of the packed terrain at (x, y)."""
-    nprim = ints[H_NPRIM]
-    base = ints[R_PRIM]
+    nprim = ints[Header.N_TERRAIN_PRIMITIVES]
+    base = ints[Header.R_TERRAIN_PRIMITIVES]
     h = 0.0
     gx = 0.0
     gy = 0.0
@@ -319,11 +189,11 @@ def _locate(axis: NDArray[np.float64], value: float) -> tuple[int, float, float]
 def _heightfield(
     x: float, y: float, ints: NDArray[np.int64], reals: NDArray[np.float64]
 ) -> tuple[float, float, float]:
-    nx = ints[H_HFNX]
-    ny = ints[H_HFNY]
-    ax = reals[ints[R_HFX] : ints[R_HFX] + nx]
-    ay = reals[ints[R_HFY] : ints[R_HFY] + ny]
-    zo = ints[R_HFZ]
+    nx = ints[Header.N_HEIGHTFIELD_X]
+    ny = ints[Header.N_HEIGHTFIELD_Y]
+    ax = reals[ints[Header.R_HEIGHTFIELD_X] : ints[Header.R_HEIGHTFIELD_X] + nx]
+    ay = reals[ints[Header.R_HEIGHTFIELD_Y] : ints[Header.R_HEIGHTFIELD_Y] + ny]
+    zo = ints[Header.R_HEIGHTFIELD_Z]
     i, tx, dx = _locate(ax, x)
     j, ty, dy = _locate(ay, y)
     z00 = reals[zo + i * ny + j]
@@ -399,27 +269,31 @@ def kinematics(
     work: NDArray[np.float64],
 ) -> None:
     """World placement and velocity of every joint and point of interest (into ``work``)."""
-    nj = ints[H_NJ]
-    rot = work[ints[W_ROT] : ints[W_ROT] + 9 * nj]
-    pos = work[ints[W_POS] : ints[W_POS] + 3 * nj]
-    om = work[ints[W_OMEGA] : ints[W_OMEGA] + 3 * nj]
-    vel = work[ints[W_VEL] : ints[W_VEL] + 3 * nj]
-    parent = ints[ints[I_PARENT] : ints[I_PARENT] + nj]
-    jtype = ints[ints[I_JTYPE] : ints[I_JTYPE] + nj]
-    idxq = ints[ints[I_IDXQ] : ints[I_IDXQ] + nj]
-    idxv = ints[ints[I_IDXV] : ints[I_IDXV] + nj]
-    axis = reals[ints[R_AXIS] : ints[R_AXIS] + 3 * nj]
-    prot = reals[ints[R_ROT] : ints[R_ROT] + 9 * nj]
-    ptr = reals[ints[R_TRANS] : ints[R_TRANS] + 3 * nj]
-    jflags = ints[ints[I_JFLAGS] : ints[I_JFLAGS] + nj]
+    nj = ints[Header.N_JOINTS]
+    rot = work[ints[Header.W_JOINT_ROT] : ints[Header.W_JOINT_ROT] + 9 * nj]
+    pos = work[ints[Header.W_JOINT_POS] : ints[Header.W_JOINT_POS] + 3 * nj]
+    om = work[ints[Header.W_JOINT_OMEGA] : ints[Header.W_JOINT_OMEGA] + 3 * nj]
+    vel = work[ints[Header.W_JOINT_VEL] : ints[Header.W_JOINT_VEL] + 3 * nj]
+    parent = ints[ints[Header.I_PARENT] : ints[Header.I_PARENT] + nj]
+    jtype = ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj]
+    idxq = ints[ints[Header.I_IDX_Q] : ints[Header.I_IDX_Q] + nj]
+    idxv = ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj]
+    axis = reals[ints[Header.R_JOINT_AXIS] : ints[Header.R_JOINT_AXIS] + 3 * nj]
+    prot = reals[ints[Header.R_JOINT_PLACEMENT_ROT] : ints[Header.R_JOINT_PLACEMENT_ROT] + 9 * nj]
+    ptr = reals[
+        ints[Header.R_JOINT_PLACEMENT_TRANS] : ints[Header.R_JOINT_PLACEMENT_TRANS] + 3 * nj
+    ]
+    jflags = ints[ints[Header.I_JOINT_FLAGS] : ints[Header.I_JOINT_FLAGS] + nj]
     for k in range(9):
         rot[k] = 1.0 if k % 4 == 0 else 0.0
     for k in range(3):
         pos[k] = 0.0
         om[k] = 0.0
         vel[k] = 0.0
-    tmp = work[ints[W_TMP] : ints[W_TMP] + 9]  # small scratch: no allocation per call
-    rr = work[ints[W_TMP] + 9 : ints[W_TMP] + 18]
+    tmp = work[
+        ints[Header.W_SCRATCH] : ints[Header.W_SCRATCH] + 9
+    ]  # small scratch: no allocation per call
+    rr = work[ints[Header.W_SCRATCH] + 9 : ints[Header.W_SCRATCH] + 18]
     for j in range(1, nj):
         t = jtype[j]
         p = parent[j]
@@ -527,11 +401,11 @@ def kinematics(
             vel[r3 + 1] += wy * qd + ey
             vel[r3 + 2] += wz * qd + ez
     # points of interest
-    npt = ints[H_NPT]
-    ptj = ints[ints[I_PTJOINT] : ints[I_PTJOINT] + npt]
-    ploc = reals[ints[R_PTLOC] : ints[R_PTLOC] + 3 * npt]
-    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
-    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
+    npt = ints[Header.N_POINTS]
+    ptj = ints[ints[Header.I_POINT_JOINT] : ints[Header.I_POINT_JOINT] + npt]
+    ploc = reals[ints[Header.R_POINT_LOCAL] : ints[Header.R_POINT_LOCAL] + 3 * npt]
+    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
+    pvel = work[ints[Header.W_POINT_VEL] : ints[Header.W_POINT_VEL] + 3 * npt]
     for i in range(npt):
         j = ptj[i]
         for a in range(3):
@@ -557,16 +431,16 @@ def point_jacobians(
     out: NDArray[np.float64],
 ) -> None:
     """World-frame linear Jacobians (len(points), 3, nv) of points, after :func:`kinematics`."""
-    nj = ints[H_NJ]
-    parent = ints[ints[I_PARENT] : ints[I_PARENT] + nj]
-    jtype = ints[ints[I_JTYPE] : ints[I_JTYPE] + nj]
-    idxv = ints[ints[I_IDXV] : ints[I_IDXV] + nj]
-    axis = reals[ints[R_AXIS] : ints[R_AXIS] + 3 * nj]
-    prot = reals[ints[R_ROT] : ints[R_ROT] + 9 * nj]
-    rot = work[ints[W_ROT] : ints[W_ROT] + 9 * nj]
-    pos = work[ints[W_POS] : ints[W_POS] + 3 * nj]
-    ptj = ints[ints[I_PTJOINT] : ints[I_PTJOINT] + ints[H_NPT]]
-    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * ints[H_NPT]]
+    nj = ints[Header.N_JOINTS]
+    parent = ints[ints[Header.I_PARENT] : ints[Header.I_PARENT] + nj]
+    jtype = ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj]
+    idxv = ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj]
+    axis = reals[ints[Header.R_JOINT_AXIS] : ints[Header.R_JOINT_AXIS] + 3 * nj]
+    prot = reals[ints[Header.R_JOINT_PLACEMENT_ROT] : ints[Header.R_JOINT_PLACEMENT_ROT] + 9 * nj]
+    rot = work[ints[Header.W_JOINT_ROT] : ints[Header.W_JOINT_ROT] + 9 * nj]
+    pos = work[ints[Header.W_JOINT_POS] : ints[Header.W_JOINT_POS] + 3 * nj]
+    ptj = ints[ints[Header.I_POINT_JOINT] : ints[Header.I_POINT_JOINT] + ints[Header.N_POINTS]]
+    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * ints[Header.N_POINTS]]
     out[:] = 0.0
     for n in range(points.size):
         i = points[n]
@@ -664,19 +538,19 @@ def _generalized_forces(
     tau: NDArray[np.float64],
 ) -> None:
     """Add J^T f of the point forces in work (backward pass over the tree)."""
-    nj = ints[H_NJ]
-    npt = ints[H_NPT]
-    parent = ints[ints[I_PARENT] : ints[I_PARENT] + nj]
-    jtype = ints[ints[I_JTYPE] : ints[I_JTYPE] + nj]
-    idxv = ints[ints[I_IDXV] : ints[I_IDXV] + nj]
-    axis = reals[ints[R_AXIS] : ints[R_AXIS] + 3 * nj]
-    rot = work[ints[W_ROT] : ints[W_ROT] + 9 * nj]
-    pos = work[ints[W_POS] : ints[W_POS] + 3 * nj]
-    fj = work[ints[W_F] : ints[W_F] + 3 * nj]
-    mj = work[ints[W_M] : ints[W_M] + 3 * nj]
-    ptj = ints[ints[I_PTJOINT] : ints[I_PTJOINT] + npt]
-    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
-    pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
+    nj = ints[Header.N_JOINTS]
+    npt = ints[Header.N_POINTS]
+    parent = ints[ints[Header.I_PARENT] : ints[Header.I_PARENT] + nj]
+    jtype = ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj]
+    idxv = ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj]
+    axis = reals[ints[Header.R_JOINT_AXIS] : ints[Header.R_JOINT_AXIS] + 3 * nj]
+    rot = work[ints[Header.W_JOINT_ROT] : ints[Header.W_JOINT_ROT] + 9 * nj]
+    pos = work[ints[Header.W_JOINT_POS] : ints[Header.W_JOINT_POS] + 3 * nj]
+    fj = work[ints[Header.W_JOINT_FORCE] : ints[Header.W_JOINT_FORCE] + 3 * nj]
+    mj = work[ints[Header.W_JOINT_MOMENT] : ints[Header.W_JOINT_MOMENT] + 3 * nj]
+    ptj = ints[ints[Header.I_POINT_JOINT] : ints[Header.I_POINT_JOINT] + npt]
+    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
+    pf = work[ints[Header.W_POINT_FORCE] : ints[Header.W_POINT_FORCE] + 3 * npt]
     fj[:] = 0.0
     mj[:] = 0.0
     for i in range(npt):
@@ -772,28 +646,28 @@ def _guards(
     work: NDArray[np.float64],
 ) -> int:
     """STATUS_OK, or the failure (non-finite or runaway state) with its coordinate recorded."""
-    nq = ints[H_NQ]
-    nv = ints[H_NV]
-    energy = work[ints[W_ENERGY] : ints[W_ENERGY] + E_WIDTH]
-    vmax = reals[ints[R_PARAMS] + P_VMAX]
+    nq = ints[Header.NQ]
+    nv = ints[Header.NV]
+    energy = work[ints[Header.W_ENERGY] : ints[Header.W_ENERGY] + ENERGY_WIDTH]
+    vmax = reals[ints[Header.R_PARAMS] + Param.MAX_SPEED]
     for i in range(nq):
         if not math.isfinite(q[i]):
-            energy[E_BADINDEX] = i
+            energy[Energy.BAD_INDEX] = i
             return STATUS_NONFINITE
     for i in range(nv):
         if not math.isfinite(v[i]):
-            energy[E_BADINDEX] = nq + i
+            energy[Energy.BAD_INDEX] = nq + i
             return STATUS_NONFINITE
         if abs(v[i]) > vmax:
-            energy[E_BADINDEX] = nq + i
+            energy[Energy.BAD_INDEX] = nq + i
             return STATUS_RUNAWAY
     # a quaternion that lost its norm (an all-zero one, say) is no orientation
-    for j in range(1, ints[H_NJ]):
-        if ints[ints[I_JTYPE] + j] == J_FREEFLYER:
-            iq = ints[ints[I_IDXQ] + j]
+    for j in range(1, ints[Header.N_JOINTS]):
+        if ints[ints[Header.I_JOINT_TYPE] + j] == J_FREEFLYER:
+            iq = ints[ints[Header.I_IDX_Q] + j]
             norm2 = q[iq + 3] ** 2 + q[iq + 4] ** 2 + q[iq + 5] ** 2 + q[iq + 6] ** 2
             if not (abs(norm2 - 1.0) < QUATERNION_NORM2_TOLERANCE):
-                energy[E_BADINDEX] = iq + 3
+                energy[Energy.BAD_INDEX] = iq + 3
                 return STATUS_NONFINITE
     return STATUS_OK
 
@@ -817,38 +691,38 @@ def stage_forces(
     status = _guards(q, v, ints, reals, work)
     if status != STATUS_OK:
         return status
-    npt = ints[H_NPT]
-    na = ints[H_NA]
-    ns = ints[H_NS]
-    par = ints[R_PARAMS]
-    dt = reals[par + P_DT]
-    energy = work[ints[W_ENERGY] : ints[W_ENERGY] + E_WIDTH]
+    npt = ints[Header.N_POINTS]
+    na = ints[Header.N_ABSORBERS]
+    ns = ints[Header.N_SERVOS]
+    par = ints[Header.R_PARAMS]
+    dt = reals[par + Param.DT]
+    energy = work[ints[Header.W_ENERGY] : ints[Header.W_ENERGY] + ENERGY_WIDTH]
     kinematics(q, v, ints, reals, work)
-    pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
-    pfd = work[ints[W_PTFD] : ints[W_PTFD] + 3 * npt]
-    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
-    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
+    pf = work[ints[Header.W_POINT_FORCE] : ints[Header.W_POINT_FORCE] + 3 * npt]
+    pfd = work[
+        ints[Header.W_POINT_DISSIPATIVE_FORCE] : ints[Header.W_POINT_DISSIPATIVE_FORCE] + 3 * npt
+    ]
+    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
+    pvel = work[ints[Header.W_POINT_VEL] : ints[Header.W_POINT_VEL] + 3 * npt]
     if advanced:
         d = 0.0
         for i in range(3 * npt):
             d -= pfd[i] * pvel[i]
-        energy[E_DISS] += dt * d
+        energy[Energy.DISSIPATED] += dt * d
     for i in range(3 * npt):
         pf[i] = 0.0
         pfd[i] = 0.0
     # ---- absorbers
-    aup = ints[ints[I_AUP] : ints[I_AUP] + na]
-    alo = ints[ints[I_ALO] : ints[I_ALO] + na]
-    arest = reals[ints[R_AREST] : ints[R_AREST] + na]
-    amax = reals[ints[R_AMAX] : ints[R_AMAX] + na]
-    aout = work[ints[W_AOUT] : ints[W_AOUT] + A_WIDTH * na]
-    ak, ad, af0, aks, ads = (
-        reals[par + P_AK],
-        reals[par + P_AD],
-        reals[par + P_AF0],
-        reals[par + P_AKS],
-        reals[par + P_ADS],
-    )
+    aup = ints[ints[Header.I_ABSORBER_UPPER_POINT] : ints[Header.I_ABSORBER_UPPER_POINT] + na]
+    alo = ints[ints[Header.I_ABSORBER_LOWER_POINT] : ints[Header.I_ABSORBER_LOWER_POINT] + na]
+    arest = reals[ints[Header.R_ABSORBER_REST_LENGTH] : ints[Header.R_ABSORBER_REST_LENGTH] + na]
+    amax = reals[ints[Header.R_ABSORBER_MAX_STROKE] : ints[Header.R_ABSORBER_MAX_STROKE] + na]
+    aout = work[ints[Header.W_ABSORBER_OUT] : ints[Header.W_ABSORBER_OUT] + ABSORBER_OUT_WIDTH * na]
+    stiffness = reals[par + Param.ABSORBER_STIFFNESS]
+    damping = reals[par + Param.ABSORBER_DAMPING]
+    preload = reals[par + Param.ABSORBER_PRELOAD]
+    stop_k = reals[par + Param.STOP_STIFFNESS]
+    stop_d = reals[par + Param.STOP_DAMPING]
     e_abs = 0.0
     for k in range(na):
         u = aup[k]
@@ -864,11 +738,13 @@ def stage_forces(
             + uz * (pvel[3 * lo + 2] - pvel[3 * u + 2])
         )
         stroke = arest[k] - length
-        force, fd = absorber_force_parts_scalar(stroke, rate, amax[k], ak, ad, af0, aks, ads)
-        e_abs += absorber_energy_scalar(stroke, amax[k], ak, af0, aks)
-        aout[A_WIDTH * k + A_STROKE] = stroke
-        aout[A_WIDTH * k + A_RATE] = rate
-        aout[A_WIDTH * k + A_FORCE] = force
+        force, fd = absorber_force_parts_scalar(
+            stroke, rate, amax[k], stiffness, damping, preload, stop_k, stop_d
+        )
+        e_abs += absorber_energy_scalar(stroke, amax[k], stiffness, preload, stop_k)
+        aout[ABSORBER_OUT_WIDTH * k + AbsorberOut.STROKE] = stroke
+        aout[ABSORBER_OUT_WIDTH * k + AbsorberOut.STROKE_RATE] = rate
+        aout[ABSORBER_OUT_WIDTH * k + AbsorberOut.FORCE] = force
         pf[3 * lo] += force * ux
         pf[3 * lo + 1] += force * uy
         pf[3 * lo + 2] += force * uz
@@ -881,19 +757,19 @@ def stage_forces(
         pfd[3 * u] -= fd * ux
         pfd[3 * u + 1] -= fd * uy
         pfd[3 * u + 2] -= fd * uz
-    energy[E_ABSORBER] = e_abs
+    energy[Energy.ABSORBER_ELASTIC] = e_abs
     for i in range(tau.size):
         tau[i] = 0.0
     _generalized_forces(ints, reals, work, tau)
     # ---- servos (the damping's implicit part is in the armature)
-    sq = ints[ints[I_SQ] : ints[I_SQ] + ns]
-    sv = ints[ints[I_SV] : ints[I_SV] + ns]
-    starget = reals[ints[R_STARGET] : ints[R_STARGET] + ns]
-    skp = reals[ints[R_SKP] : ints[R_SKP] + ns]
-    skd = reals[ints[R_SKD] : ints[R_SKD] + ns]
-    stmax = reals[ints[R_STMAX] : ints[R_STMAX] + ns]
-    sff = reals[ints[R_SFF] : ints[R_SFF] + ns]
-    stau = work[ints[W_STAU] : ints[W_STAU] + ns]
+    sq = ints[ints[Header.I_SERVO_IDX_Q] : ints[Header.I_SERVO_IDX_Q] + ns]
+    sv = ints[ints[Header.I_SERVO_IDX_V] : ints[Header.I_SERVO_IDX_V] + ns]
+    starget = reals[ints[Header.R_SERVO_TARGET] : ints[Header.R_SERVO_TARGET] + ns]
+    skp = reals[ints[Header.R_SERVO_KP] : ints[Header.R_SERVO_KP] + ns]
+    skd = reals[ints[Header.R_SERVO_KD] : ints[Header.R_SERVO_KD] + ns]
+    stmax = reals[ints[Header.R_SERVO_TORQUE_LIMIT] : ints[Header.R_SERVO_TORQUE_LIMIT] + ns]
+    sff = reals[ints[Header.R_SERVO_FEEDFORWARD] : ints[Header.R_SERVO_FEEDFORWARD] + ns]
+    stau = work[ints[Header.W_SERVO_TORQUE] : ints[Header.W_SERVO_TORQUE] + ns]
     for k in range(ns):
         t = servo_torque_scalar(skp[k], skd[k], starget[k], q[sq[k]], v[sv[k]], sff[k], stmax[k])
         stau[k] = t
@@ -907,20 +783,22 @@ def foot_accelerations(
 ) -> None:
     """Each footpad centre's classical acceleration from the bodies' spatial accelerations.
 
-    ``W_SA`` holds the spatial accelerations at the world origin with the gravity offset of
-    the articulated-body algorithm (A = true acceleration - gravity); the footpad's is
-    a = A_lin + g + alpha x p + omega x v_p (world), into ``W_FACC``.
+    ``Header.W_SPATIAL_ACC`` holds the spatial accelerations at the world origin with the gravity
+    offset of the articulated-body algorithm (A = true acceleration - gravity); the footpad's is
+    a = A_lin + g + alpha x p + omega x v_p (world), into ``Header.W_FOOT_ACC``.
     """
-    nc = ints[H_NC]
-    npt = ints[H_NPT]
-    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
-    ptj = ints[ints[I_PTJOINT] : ints[I_PTJOINT] + npt]
-    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
-    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
-    om = work[ints[W_OMEGA] : ints[W_OMEGA] + 3 * ints[H_NJ]]
-    spatial = work[ints[W_SA] : ints[W_SA] + 6 * ints[H_NJ]]
-    grav = reals[ints[R_GRAVITY] : ints[R_GRAVITY] + 3]
-    out = work[ints[W_FACC] : ints[W_FACC] + 3 * nc]
+    nc = ints[Header.N_CONTACTS]
+    npt = ints[Header.N_POINTS]
+    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
+    ptj = ints[ints[Header.I_POINT_JOINT] : ints[Header.I_POINT_JOINT] + npt]
+    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
+    pvel = work[ints[Header.W_POINT_VEL] : ints[Header.W_POINT_VEL] + 3 * npt]
+    om = work[ints[Header.W_JOINT_OMEGA] : ints[Header.W_JOINT_OMEGA] + 3 * ints[Header.N_JOINTS]]
+    spatial = work[
+        ints[Header.W_SPATIAL_ACC] : ints[Header.W_SPATIAL_ACC] + 6 * ints[Header.N_JOINTS]
+    ]
+    grav = reals[ints[Header.R_GRAVITY] : ints[Header.R_GRAVITY] + 3]
+    out = work[ints[Header.W_FOOT_ACC] : ints[Header.W_FOOT_ACC] + 3 * nc]
     for c in range(nc):
         i = cpt[c]
         j = ptj[i]
@@ -940,23 +818,25 @@ def foot_accelerations(
 def _footpad_geometry(
     ints: NDArray[np.int64], reals: NDArray[np.float64], work: NDArray[np.float64]
 ) -> float:
-    """Terrain normal, depth and rate of every footpad at the state (into W_COUT).
+    """Terrain normal, depth and rate of every footpad at the state (into Header.W_CONTACT_OUT).
 
     Returns the largest depth [m] (negative: the smallest clearance).
     """
-    nc = ints[H_NC]
-    npt = ints[H_NPT]
-    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
-    rad = reals[ints[R_RADIUS] : ints[R_RADIUS] + nc]
-    cout = work[ints[W_COUT] : ints[W_COUT] + C_WIDTH * nc]
-    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
-    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
-    wdel = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc * nc]
+    nc = ints[Header.N_CONTACTS]
+    npt = ints[Header.N_POINTS]
+    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
+    rad = reals[ints[Header.R_FOOTPAD_RADIUS] : ints[Header.R_FOOTPAD_RADIUS] + nc]
+    cout = work[ints[Header.W_CONTACT_OUT] : ints[Header.W_CONTACT_OUT] + CONTACT_OUT_WIDTH * nc]
+    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
+    pvel = work[ints[Header.W_POINT_VEL] : ints[Header.W_POINT_VEL] + 3 * npt]
+    wdel = reals[
+        ints[Header.R_CONTACT_INVERSE_MASS] : ints[Header.R_CONTACT_INVERSE_MASS] + 9 * nc * nc
+    ]
     n3 = 3 * nc
     deepest = -1e300
     for c in range(nc):
         i = cpt[c]
-        o = C_WIDTH * c
+        o = CONTACT_OUT_WIDTH * c
         h, gx, gy = _terrain(ppos[3 * i], ppos[3 * i + 1], ints, reals)
         inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
         nx, ny, nz = -gx * inv, -gy * inv, inv
@@ -966,13 +846,13 @@ def _footpad_geometry(
         vx, vy, vz = pvel[3 * i], pvel[3 * i + 1], pvel[3 * i + 2]
         vn = vx * nx + vy * ny + vz * nz
         tx, ty, tz = vx - vn * nx, vy - vn * ny, vz - vn * nz
-        cout[o + C_DEPTH] = depth
-        cout[o + C_RATE] = -vn
-        cout[o + C_NX] = nx
-        cout[o + C_NY] = ny
-        cout[o + C_NZ] = nz
-        cout[o + C_SLIP] = math.sqrt(tx * tx + ty * ty + tz * tz)
-        cout[o + C_ACTIVE] = 1.0 if depth > 0.0 else 0.0
+        cout[o + ContactOut.DEPTH] = depth
+        cout[o + ContactOut.DEPTH_RATE] = -vn
+        cout[o + ContactOut.NORMAL_X] = nx
+        cout[o + ContactOut.NORMAL_Y] = ny
+        cout[o + ContactOut.NORMAL_Z] = nz
+        cout[o + ContactOut.SLIP_SPEED] = math.sqrt(tx * tx + ty * ty + tz * tz)
+        cout[o + ContactOut.ACTIVE] = 1.0 if depth > 0.0 else 0.0
         # mean tangential inverse effective mass: (trace W_cc - n^T W_cc n) / 2
         row = 3 * c * n3 + 3 * c
         tr = wdel[row] + wdel[row + n3 + 1] + wdel[row + 2 * n3 + 2]
@@ -981,7 +861,7 @@ def _footpad_geometry(
         for a in range(3):
             for b in range(3):
                 wnn += nn[a] * wdel[row + a * n3 + b] * nn[b]
-        cout[o + C_GT] = 0.5 * (tr - wnn)
+        cout[o + ContactOut.TANGENTIAL_INVERSE_MASS] = 0.5 * (tr - wnn)
     return deepest
 
 
@@ -995,31 +875,36 @@ def stage_contacts(
 
     Needs the kinematics of the state (:func:`stage_forces`) and the footpads' contact-free
     accelerations (:func:`foot_accelerations`). Writes each footpad's impulse, the contact
-    outputs, energies and peaks, the friction state at the step's end (``W_CNEXT``), the
-    footpads' mean contact forces (``W_CF1``) and the position correction's footpad forces
-    (``W_CF2``, see below); returns whether any footpad touched in the step (else both are
+    outputs, energies and peaks, the friction state at the step's end
+    (``Header.W_FRICTION_NEXT``), the footpads' mean contact forces (``Header.W_CONTACT_FORCE``)
+    and the position correction's footpad forces (``Header.W_CORRECTION_FORCE``, see below);
+    returns whether any footpad touched in the step (else both are
     zero and need no solve).
     """
-    nc = ints[H_NC]
-    npt = ints[H_NPT]
+    nc = ints[Header.N_CONTACTS]
+    npt = ints[Header.N_POINTS]
     n3 = 3 * nc
-    dt = reals[ints[R_PARAMS] + P_DT]
-    cpar = reals[ints[R_CPARAMS] : ints[R_CPARAMS] + N_CONTACT_PARAMS]
-    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
-    cout = work[ints[W_COUT] : ints[W_COUT] + C_WIDTH * nc]
-    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
-    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
-    energy = work[ints[W_ENERGY] : ints[W_ENERGY] + E_WIDTH]
-    facc = work[ints[W_FACC] : ints[W_FACC] + n3]
-    cstate = work[ints[W_CSTATE] : ints[W_CSTATE] + STATE_WIDTH * nc]
-    cnext = work[ints[W_CNEXT] : ints[W_CNEXT] + STATE_WIDTH * nc]
-    peak = work[ints[W_PEAK] : ints[W_PEAK] + PEAK_WIDTH * nc]
-    touch = work[ints[W_TOUCH] : ints[W_TOUCH] + TOUCH_WIDTH * nc]
-    impulse = work[ints[W_IMPULSE] : ints[W_IMPULSE] + n3]
-    law0 = work[ints[W_LAW0] : ints[W_LAW0] + nc]
+    dt = reals[ints[Header.R_PARAMS] + Param.DT]
+    cpar = reals[ints[Header.R_CONTACT_PARAMS] : ints[Header.R_CONTACT_PARAMS] + N_CONTACT_PARAMS]
+    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
+    cout = work[ints[Header.W_CONTACT_OUT] : ints[Header.W_CONTACT_OUT] + CONTACT_OUT_WIDTH * nc]
+    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
+    pvel = work[ints[Header.W_POINT_VEL] : ints[Header.W_POINT_VEL] + 3 * npt]
+    energy = work[ints[Header.W_ENERGY] : ints[Header.W_ENERGY] + ENERGY_WIDTH]
+    facc = work[ints[Header.W_FOOT_ACC] : ints[Header.W_FOOT_ACC] + n3]
+    cstate = work[
+        ints[Header.W_FRICTION_STATE] : ints[Header.W_FRICTION_STATE] + FRICTION_STATE_WIDTH * nc
+    ]
+    cnext = work[
+        ints[Header.W_FRICTION_NEXT] : ints[Header.W_FRICTION_NEXT] + FRICTION_STATE_WIDTH * nc
+    ]
+    peak = work[ints[Header.W_CONTACT_PEAKS] : ints[Header.W_CONTACT_PEAKS] + PEAK_WIDTH * nc]
+    touch = work[ints[Header.W_CONTACT_TOUCH] : ints[Header.W_CONTACT_TOUCH] + TOUCH_WIDTH * nc]
+    impulse = work[ints[Header.W_CONTACT_IMPULSE] : ints[Header.W_CONTACT_IMPULSE] + n3]
+    law0 = work[ints[Header.W_NORMAL_LAW_START] : ints[Header.W_NORMAL_LAW_START] + nc]
     # the scratch block (CONTACT_SCRATCH): the footpad integrator's own, then the footpads'
     # positions, velocities, normals (3 nc each), depths, flags and W traces (nc each)
-    sc = ints[W_CSCRATCH]
+    sc = ints[Header.W_CONTACT_SCRATCH]
     own = sc + FOOTPAD_SCRATCH * nc + 9
     scratch = work[sc:own]
     pos = work[own : own + n3]
@@ -1029,41 +914,43 @@ def stage_contacts(
     active = work[own + 3 * n3 + nc : own + 3 * n3 + 2 * nc]
     g_normal = work[own + 3 * n3 + 2 * nc : own + 3 * n3 + 3 * nc]
     g_tangent = work[own + 3 * n3 + 3 * nc : own + 3 * n3 + 4 * nc]
-    wdel = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc * nc]
-    energy[E_MAXDEPTH] = _footpad_geometry(ints, reals, work)
+    wdel = reals[
+        ints[Header.R_CONTACT_INVERSE_MASS] : ints[Header.R_CONTACT_INVERSE_MASS] + 9 * nc * nc
+    ]
+    energy[Energy.MAX_DEPTH] = _footpad_geometry(ints, reals, work)
     any_active = False
     for c in range(nc):
         i = cpt[c]
-        o = C_WIDTH * c
+        o = CONTACT_OUT_WIDTH * c
         for a in range(3):
             pos[3 * c + a] = ppos[3 * i + a]
             vel[3 * c + a] = pvel[3 * i + a]
-        nrm[3 * c] = cout[o + C_NX]
-        nrm[3 * c + 1] = cout[o + C_NY]
-        nrm[3 * c + 2] = cout[o + C_NZ]
-        depth0[c] = cout[o + C_DEPTH]
-        g_tangent[c] = 2.0 * cout[o + C_GT]
+        nrm[3 * c] = cout[o + ContactOut.NORMAL_X]
+        nrm[3 * c + 1] = cout[o + ContactOut.NORMAL_Y]
+        nrm[3 * c + 2] = cout[o + ContactOut.NORMAL_Z]
+        depth0[c] = cout[o + ContactOut.DEPTH]
+        g_tangent[c] = 2.0 * cout[o + ContactOut.TANGENTIAL_INVERSE_MASS]
         row = 3 * c * n3 + 3 * c
         g_normal[c] = wdel[row] + wdel[row + n3 + 1] + wdel[row + 2 * n3 + 2] - g_tangent[c]
-        touching = depth0[c] > 0.0 or cstate[STATE_WIDTH * c] != MODE_NONE
+        touching = depth0[c] > 0.0 or cstate[FRICTION_STATE_WIDTH * c] != MODE_NONE
         if not touching:
             accel_n = -(
                 nrm[3 * c] * facc[3 * c]
                 + nrm[3 * c + 1] * facc[3 * c + 1]
                 + nrm[3 * c + 2] * facc[3 * c + 2]
             )
-            touching = crossing_time(depth0[c], cout[o + C_RATE], accel_n, dt) >= 0.0
+            touching = crossing_time(depth0[c], cout[o + ContactOut.DEPTH_RATE], accel_n, dt) >= 0.0
         active[c] = 1.0 if touching else 0.0
         any_active = any_active or touching
-    cf1 = work[ints[W_CF1] : ints[W_CF1] + n3]
-    cf2 = work[ints[W_CF2] : ints[W_CF2] + n3]
+    cf1 = work[ints[Header.W_CONTACT_FORCE] : ints[Header.W_CONTACT_FORCE] + n3]
+    cf2 = work[ints[Header.W_CORRECTION_FORCE] : ints[Header.W_CORRECTION_FORCE] + n3]
     elastic = 0.0
     if any_active:
-        rates = cout[C_RATE::C_WIDTH]
+        rates = cout[ContactOut.DEPTH_RATE :: CONTACT_OUT_WIDTH]
         for c in range(nc):  # once: it sizes the sub-steps and starts them
             law0[c] = touching_law(depth0[c], rates[c], cpar[0], cpar[1], cpar[2], int(cpar[3]))[0]
         nsub = substep_count(dt, nc, active, depth0, rates, g_normal, g_tangent, cstate, law0, cpar)
-        t_start = work[ints[W_CLOCK] + K_STEPS] * dt
+        t_start = work[ints[Header.W_CLOCK] + Clock.STEPS] * dt
         dissipated, elastic = footpads_step(
             dt,
             nsub,
@@ -1083,15 +970,15 @@ def stage_contacts(
             touch,
             scratch,
         )
-        energy[E_CDISS_STEP] = dissipated
-        energy[E_NSUB] = nsub
+        energy[Energy.STEP_CONTACT_DISSIPATION] = dissipated
+        energy[Energy.SUBSTEPS] = nsub
         for k in range(n3):
             cf1[k] = impulse[k] / dt
 
     else:
-        energy[E_NSUB] = 0
-        energy[E_CDISS_STEP] = 0.0
-        for k in range(STATE_WIDTH * nc):
+        energy[Energy.SUBSTEPS] = 0
+        energy[Energy.STEP_CONTACT_DISSIPATION] = 0.0
+        for k in range(FRICTION_STATE_WIDTH * nc):
             cnext[k] = cstate[k]
         for k in range(n3):
             impulse[k] = 0.0
@@ -1099,18 +986,18 @@ def stage_contacts(
             cf2[k] = 0.0
         for c in range(nc):
             law0[c] = 0.0
-    energy[E_CONTACT] = elastic
+    energy[Energy.CONTACT_ELASTIC] = elastic
     for c in range(nc):
-        o = C_WIDTH * c
+        o = CONTACT_OUT_WIDTH * c
         nx, ny, nz = nrm[3 * c], nrm[3 * c + 1], nrm[3 * c + 2]
         ix, iy, iz = impulse[3 * c], impulse[3 * c + 1], impulse[3 * c + 2]
         jn = ix * nx + iy * ny + iz * nz
-        cout[o + C_FN] = law0[c]
-        cout[o + C_FNAPP] = jn / dt
-        cout[o + C_FTX] = (ix - jn * nx) / dt
-        cout[o + C_FTY] = (iy - jn * ny) / dt
-        cout[o + C_FTZ] = (iz - jn * nz) / dt
-        cout[o + C_MODE] = cnext[STATE_WIDTH * c]
+        cout[o + ContactOut.NORMAL_FORCE] = law0[c]
+        cout[o + ContactOut.APPLIED_NORMAL_FORCE] = jn / dt
+        cout[o + ContactOut.FRICTION_X] = (ix - jn * nx) / dt
+        cout[o + ContactOut.FRICTION_Y] = (iy - jn * ny) / dt
+        cout[o + ContactOut.FRICTION_Z] = (iz - jn * nz) / dt
+        cout[o + ContactOut.FRICTION_MODE] = cnext[FRICTION_STATE_WIDTH * c]
     return any_active
 
 
@@ -1121,7 +1008,7 @@ def position_correction(
     work: NDArray[np.float64],
     dv: NDArray[np.float64],
 ) -> bool:
-    """The footpads' position correction of the step (into ``W_CF2``), after the first solve.
+    """The footpads' position correction (into ``Header.W_CORRECTION_FORCE``), after a solve.
 
     The semi-implicit update (q += dt v') moves each footpad as if the step's whole velocity
     change dv = v' - v had come at the step's start; the contact integration follows the
@@ -1138,23 +1025,32 @@ def position_correction(
     Returns whether the correction moves any footpad by more than ``CORRECTION_FLOOR_M`` (the
     solve is skipped when not: a footpad at rest).
     """
-    nc = ints[H_NC]
+    nc = ints[Header.N_CONTACTS]
     n3 = 3 * nc
-    dt = reals[ints[R_PARAMS] + P_DT]
-    wdel = reals[ints[R_GINV] : ints[R_GINV] + 9 * nc * nc]
-    impulse = work[ints[W_IMPULSE] : ints[W_IMPULSE] + n3]
-    cstate = work[ints[W_CSTATE] : ints[W_CSTATE] + STATE_WIDTH * nc]
-    cnext = work[ints[W_CNEXT] : ints[W_CNEXT] + STATE_WIDTH * nc]
-    sc = ints[W_CSCRATCH]
+    dt = reals[ints[Header.R_PARAMS] + Param.DT]
+    wdel = reals[
+        ints[Header.R_CONTACT_INVERSE_MASS] : ints[Header.R_CONTACT_INVERSE_MASS] + 9 * nc * nc
+    ]
+    impulse = work[ints[Header.W_CONTACT_IMPULSE] : ints[Header.W_CONTACT_IMPULSE] + n3]
+    cstate = work[
+        ints[Header.W_FRICTION_STATE] : ints[Header.W_FRICTION_STATE] + FRICTION_STATE_WIDTH * nc
+    ]
+    cnext = work[
+        ints[Header.W_FRICTION_NEXT] : ints[Header.W_FRICTION_NEXT] + FRICTION_STATE_WIDTH * nc
+    ]
+    sc = ints[Header.W_CONTACT_SCRATCH]
     moment = work[sc + 4 * n3 : sc + 5 * n3]
-    cf2 = work[ints[W_CF2] : ints[W_CF2] + n3]
+    cf2 = work[ints[Header.W_CORRECTION_FORCE] : ints[Header.W_CORRECTION_FORCE] + n3]
     jdv = work[sc + 5 * n3 : sc + 6 * n3]  # J dv: each footpad's velocity change in the step
     point_increments(ints, reals, work, dv, jdv)
     half = 0.5 * dt
     largest = 0.0
     for c in range(nc):
         o = 3 * c
-        if cnext[STATE_WIDTH * c] == MODE_NONE and cstate[STATE_WIDTH * c] == MODE_NONE:
+        if (
+            cnext[FRICTION_STATE_WIDTH * c] == MODE_NONE
+            and cstate[FRICTION_STATE_WIDTH * c] == MODE_NONE
+        ):
             cf2[o] = cf2[o + 1] = cf2[o + 2] = 0.0  # in flight over the whole step
             continue
         e0 = -half * jdv[o]
@@ -1183,20 +1079,20 @@ def point_increments(
     A pass from the root with the world placements of the kinematics (the state's), no
     velocity products: the change of each footpad's velocity that dv makes.
     """
-    nj = ints[H_NJ]
-    nc = ints[H_NC]
-    npt = ints[H_NPT]
-    parent = ints[ints[I_PARENT] : ints[I_PARENT] + nj]
-    jtype = ints[ints[I_JTYPE] : ints[I_JTYPE] + nj]
-    idxv = ints[ints[I_IDXV] : ints[I_IDXV] + nj]
-    axis = reals[ints[R_AXIS] : ints[R_AXIS] + 3 * nj]
-    rot = work[ints[W_ROT] : ints[W_ROT] + 9 * nj]
-    pos = work[ints[W_POS] : ints[W_POS] + 3 * nj]
-    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
-    ptj = ints[ints[I_PTJOINT] : ints[I_PTJOINT] + npt]
-    ppos = work[ints[W_PTPOS] : ints[W_PTPOS] + 3 * npt]
+    nj = ints[Header.N_JOINTS]
+    nc = ints[Header.N_CONTACTS]
+    npt = ints[Header.N_POINTS]
+    parent = ints[ints[Header.I_PARENT] : ints[Header.I_PARENT] + nj]
+    jtype = ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj]
+    idxv = ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj]
+    axis = reals[ints[Header.R_JOINT_AXIS] : ints[Header.R_JOINT_AXIS] + 3 * nj]
+    rot = work[ints[Header.W_JOINT_ROT] : ints[Header.W_JOINT_ROT] + 9 * nj]
+    pos = work[ints[Header.W_JOINT_POS] : ints[Header.W_JOINT_POS] + 3 * nj]
+    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
+    ptj = ints[ints[Header.I_POINT_JOINT] : ints[Header.I_POINT_JOINT] + npt]
+    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
     # spatial velocity of each body at the world origin, (v_O, omega)
-    vel = work[ints[W_TMP] + TMP_FIXED : ints[W_TMP] + TMP_FIXED + 6 * nj]
+    vel = work[ints[Header.W_SCRATCH] + TMP_FIXED : ints[Header.W_SCRATCH] + TMP_FIXED + 6 * nj]
     for j in range(1, nj):
         o6 = 6 * j
         iv = idxv[j]
@@ -1257,33 +1153,35 @@ def stage_advance(
 
     The clock and the friction state move on to the step's end.
     """
-    nv = ints[H_NV]
-    nj = ints[H_NJ]
-    ns = ints[H_NS]
-    nc = ints[H_NC]
-    dt = reals[ints[R_PARAMS] + P_DT]
-    energy = work[ints[W_ENERGY] : ints[W_ENERGY] + E_WIDTH]
-    stau = work[ints[W_STAU] : ints[W_STAU] + ns]
-    sv = ints[ints[I_SV] : ints[I_SV] + ns]
-    skd = reals[ints[R_SKD] : ints[R_SKD] + ns]
-    jtype = ints[ints[I_JTYPE] : ints[I_JTYPE] + nj]
-    idxq = ints[ints[I_IDXQ] : ints[I_IDXQ] + nj]
-    idxv = ints[ints[I_IDXV] : ints[I_IDXV] + nj]
+    nv = ints[Header.NV]
+    nj = ints[Header.N_JOINTS]
+    ns = ints[Header.N_SERVOS]
+    nc = ints[Header.N_CONTACTS]
+    dt = reals[ints[Header.R_PARAMS] + Param.DT]
+    energy = work[ints[Header.W_ENERGY] : ints[Header.W_ENERGY] + ENERGY_WIDTH]
+    stau = work[ints[Header.W_SERVO_TORQUE] : ints[Header.W_SERVO_TORQUE] + ns]
+    sv = ints[ints[Header.I_SERVO_IDX_V] : ints[Header.I_SERVO_IDX_V] + ns]
+    skd = reals[ints[Header.R_SERVO_KD] : ints[Header.R_SERVO_KD] + ns]
+    jtype = ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj]
+    idxq = ints[ints[Header.I_IDX_Q] : ints[Header.I_IDX_Q] + nj]
+    idxv = ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj]
     for i in range(nv):
         v[i] += dt * a[i]
     # servo work with the implicit damping part (-Kd theta dt a) included: tau_n . v_{n+1} dt
-    theta = reals[ints[R_PARAMS] + P_THETA]
+    theta = reals[ints[Header.R_PARAMS] + Param.SERVO_THETA]
     w = 0.0
     for k in range(ns):
         w += (stau[k] - skd[k] * theta * dt * a[sv[k]]) * v[sv[k]]
-    energy[E_SERVO_WORK] += dt * w
-    energy[E_DISS] += energy[E_CDISS_STEP]  # the contacts' dissipation over this step
-    # the displacement: dt v plus the footpads' position correction dq (W_DQC)
-    dq = work[ints[W_DQC] : ints[W_DQC] + nv]
+    energy[Energy.SERVO_WORK] += dt * w
+    energy[Energy.DISSIPATED] += energy[
+        Energy.STEP_CONTACT_DISSIPATION
+    ]  # the contacts' dissipation over this step
+    # the displacement: dt v plus the footpads' position correction dq
+    dq = work[ints[Header.W_POSITION_CORRECTION] : ints[Header.W_POSITION_CORRECTION] + nv]
     for j in range(1, nj):
         if jtype[j] == J_FREEFLYER:
             iv = idxv[j]
-            step6 = work[ints[W_TMP] + 45 : ints[W_TMP] + 51]
+            step6 = work[ints[Header.W_SCRATCH] + 45 : ints[Header.W_SCRATCH] + 51]
             for k in range(6):
                 step6[k] = v[iv + k] + dq[iv + k] / dt
             integrate_freeflyer(q[idxq[j] : idxq[j] + 7], step6, dt)
@@ -1291,11 +1189,15 @@ def stage_advance(
             q[idxq[j]] += dt * v[idxv[j]] + dq[idxv[j]]
     for k in range(nv):
         dq[k] = 0.0
-    cstate = work[ints[W_CSTATE] : ints[W_CSTATE] + STATE_WIDTH * nc]
-    cnext = work[ints[W_CNEXT] : ints[W_CNEXT] + STATE_WIDTH * nc]
-    for k in range(STATE_WIDTH * nc):
+    cstate = work[
+        ints[Header.W_FRICTION_STATE] : ints[Header.W_FRICTION_STATE] + FRICTION_STATE_WIDTH * nc
+    ]
+    cnext = work[
+        ints[Header.W_FRICTION_NEXT] : ints[Header.W_FRICTION_NEXT] + FRICTION_STATE_WIDTH * nc
+    ]
+    for k in range(FRICTION_STATE_WIDTH * nc):
         cstate[k] = cnext[k]
-    work[ints[W_CLOCK] + K_STEPS] += 1.0
+    work[ints[Header.W_CLOCK] + Clock.STEPS] += 1.0
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -1306,15 +1208,17 @@ def contact_generalized_forces(
     tau: NDArray[np.float64],
     slot: int,
 ) -> None:
-    """Set tau = J^T f for a footpad force set of :func:`stage_contacts` (W_CF1 or W_CF2).
+    """Set tau = J^T f for a footpad force set of :func:`stage_contacts`.
+
+    ``slot`` is ``Header.W_CONTACT_FORCE`` or ``Header.W_CORRECTION_FORCE`` (as an int).
 
     The reference path's, which hands them to ``pin.aba``; the compiled path never forms them
     (:func:`uavland.aba.resolve_contacts`).
     """
-    nc = ints[H_NC]
-    npt = ints[H_NPT]
-    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
-    pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
+    nc = ints[Header.N_CONTACTS]
+    npt = ints[Header.N_POINTS]
+    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
+    pf = work[ints[Header.W_POINT_FORCE] : ints[Header.W_POINT_FORCE] + 3 * npt]
     f = work[ints[slot] : ints[slot] + 3 * nc]
     for k in range(3 * npt):
         pf[k] = 0.0
@@ -1344,24 +1248,30 @@ def law_forces(
     status = stage_forces(q, v, tau, ints, reals, work, False)
     if status != STATUS_OK:
         return status
-    nc = ints[H_NC]
-    npt = ints[H_NPT]
-    cpar = reals[ints[R_CPARAMS] : ints[R_CPARAMS] + N_CONTACT_PARAMS]
-    cpt = ints[ints[I_CPT] : ints[I_CPT] + nc]
-    cout = work[ints[W_COUT] : ints[W_COUT] + C_WIDTH * nc]
-    pf = work[ints[W_PTF] : ints[W_PTF] + 3 * npt]
-    pvel = work[ints[W_PTVEL] : ints[W_PTVEL] + 3 * npt]
+    nc = ints[Header.N_CONTACTS]
+    npt = ints[Header.N_POINTS]
+    cpar = reals[ints[Header.R_CONTACT_PARAMS] : ints[Header.R_CONTACT_PARAMS] + N_CONTACT_PARAMS]
+    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
+    cout = work[ints[Header.W_CONTACT_OUT] : ints[Header.W_CONTACT_OUT] + CONTACT_OUT_WIDTH * nc]
+    pf = work[ints[Header.W_POINT_FORCE] : ints[Header.W_POINT_FORCE] + 3 * npt]
+    pvel = work[ints[Header.W_POINT_VEL] : ints[Header.W_POINT_VEL] + 3 * npt]
     _footpad_geometry(ints, reals, work)
     for k in range(3 * npt):
         pf[k] = 0.0
     for c in range(nc):
-        o = C_WIDTH * c
-        depth = cout[o + C_DEPTH]
+        o = CONTACT_OUT_WIDTH * c
+        depth = cout[o + ContactOut.DEPTH]
         if depth <= 0.0:
             continue
         i = cpt[c]
-        nx, ny, nz = cout[o + C_NX], cout[o + C_NY], cout[o + C_NZ]
-        fn = normal_force_scalar(depth, cout[o + C_RATE], cpar[0], cpar[1], cpar[2], int(cpar[3]))
+        nx, ny, nz = (
+            cout[o + ContactOut.NORMAL_X],
+            cout[o + ContactOut.NORMAL_Y],
+            cout[o + ContactOut.NORMAL_Z],
+        )
+        fn = normal_force_scalar(
+            depth, cout[o + ContactOut.DEPTH_RATE], cpar[0], cpar[1], cpar[2], int(cpar[3])
+        )
         vx, vy, vz = pvel[3 * i], pvel[3 * i + 1], pvel[3 * i + 2]
         vn = vx * nx + vy * ny + vz * nz
         tx, ty, tz = vx - vn * nx, vy - vn * ny, vz - vn * nz

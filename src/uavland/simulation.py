@@ -40,9 +40,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from uavland import _jitcache
-from uavland import contact_step as CS
-from uavland import kernel as K
+from uavland import _jitcache, contact_step, kernel
 from uavland.aba import advance as compiled_advance
 from uavland.aba import compute as compiled_compute
 from uavland.aba import spatial_accelerations
@@ -54,6 +52,24 @@ from uavland.errors import (
     ParameterError,
     SimulationDiverged,
     StableStepWarning,
+)
+from uavland.layout import (
+    ABSORBER_OUT_WIDTH,
+    CLOCK_WIDTH,
+    CONTACT_OUT_WIDTH,
+    ENERGY_WIDTH,
+    FRICTION_STATE_WIDTH,
+    HEADER_SIZE,
+    N_CONTACT_PARAMS,
+    N_PARAMS,
+    PEAK_WIDTH,
+    TOUCH_WIDTH,
+    ContactOut,
+    ContactParam,
+    Energy,
+    EngineArrays,
+    Header,
+    Param,
 )
 from uavland.physics import Physics
 from uavland.terrain import (
@@ -147,15 +163,15 @@ def _joint_code(joint: pin.JointModel) -> tuple[int, NDArray[np.float64]]:
     name = joint.shortname()
     axes = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
     if name == "JointModelFreeFlyer":
-        return K.J_FREEFLYER, np.zeros(3)
+        return kernel.J_FREEFLYER, np.zeros(3)
     if name.startswith("JointModelR") and name[-1] in axes and len(name) == len("JointModelRX"):
-        return K.J_REVOLUTE, np.array(axes[name[-1]])
+        return kernel.J_REVOLUTE, np.array(axes[name[-1]])
     if name == "JointModelRevoluteUnaligned":
-        return K.J_REVOLUTE, np.array(joint.extract().axis, dtype=float)
+        return kernel.J_REVOLUTE, np.array(joint.extract().axis, dtype=float)
     if name.startswith("JointModelP") and name[-1] in axes and len(name) == len("JointModelPX"):
-        return K.J_PRISMATIC, np.array(axes[name[-1]])
+        return kernel.J_PRISMATIC, np.array(axes[name[-1]])
     if name == "JointModelPrismaticUnaligned":
-        return K.J_PRISMATIC, np.array(joint.extract().axis, dtype=float)
+        return kernel.J_PRISMATIC, np.array(joint.extract().axis, dtype=float)
     raise ModelError(
         f"joint type {name} is not supported by the step kernel (free flyer, revolute and "
         "prismatic joints are)"
@@ -181,15 +197,15 @@ def pack_terrain(
 
     def visit(t: Terrain) -> None:
         if isinstance(t, Flat):
-            rows.append([K.T_FLAT, t.base_height])
+            rows.append([kernel.T_FLAT, t.base_height])
         elif isinstance(t, Step):
             ux, uy = t.direction
-            rows.append([K.T_STEP, ux, uy, t.edge, t.step_height, t.base_height])
+            rows.append([kernel.T_STEP, ux, uy, t.edge, t.step_height, t.base_height])
         elif isinstance(t, Slope):
             ux, uy = t.direction
             rows.append(
                 [
-                    K.T_SLOPE,
+                    kernel.T_SLOPE,
                     ux,
                     uy,
                     t.origin[0],
@@ -219,8 +235,8 @@ def pack_terrain(
             )
         field, report = sample(rest[0] if len(rest) == 1 else Compound(*rest))
     if field is not None:
-        rows.append([K.T_HEIGHTFIELD])
-    out = np.zeros((len(rows), K.PRIM_WIDTH))
+        rows.append([kernel.T_HEIGHTFIELD])
+    out = np.zeros((len(rows), kernel.PRIM_WIDTH))
     for i, row in enumerate(rows):
         out[i, : len(row)] = row
     return out, field, report
@@ -281,10 +297,10 @@ class _Packer:
     """Builds the kernel's flat integer / real / work arrays and records the offsets."""
 
     def __init__(self) -> None:
-        self.header = np.zeros(K.HEADER_SIZE, dtype=np.int64)
+        self.header = np.zeros(HEADER_SIZE, dtype=np.int64)
         self.int_parts: list[NDArray[np.int64]] = []
         self.real_parts: list[NDArray[np.float64]] = []
-        self.n_int = K.HEADER_SIZE
+        self.n_int = HEADER_SIZE
         self.n_real = 0
         self.n_work = 0
 
@@ -334,8 +350,10 @@ def machine_memory_bytes() -> int:
 
 def log_sample_bytes(nq: int, nv: int, n_contacts: int, n_absorbers: int, n_servos: int) -> int:
     """Bytes of one logged sample of a run (the arrays :meth:`Simulation.run` allocates)."""
-    per_contact = K.C_WIDTH + 3 + CS.STATE_WIDTH
-    floats = 1 + nq + nv + n_contacts * per_contact + n_absorbers * K.A_WIDTH + K.E_WIDTH
+    per_contact = CONTACT_OUT_WIDTH + 3 + FRICTION_STATE_WIDTH
+    floats = (
+        1 + nq + nv + n_contacts * per_contact + n_absorbers * ABSORBER_OUT_WIDTH + ENERGY_WIDTH
+    )
     return 8 * (floats + 2 * n_servos)
 
 
@@ -601,17 +619,17 @@ class Simulation:
         ptr = np.zeros((nj, 3))
         for j in range(1, nj):
             code, ax = _joint_code(model.joints[j])
-            if code == K.J_FREEFLYER and j != 1:
+            if code == kernel.J_FREEFLYER and j != 1:
                 raise ModelError("only the root joint may be a free flyer")
             parent[j] = model.parents[j]
             jtype[j] = code
             idxq[j] = model.joints[j].idx_q
             idxv[j] = model.joints[j].idx_v
-            axis[j] = ax / np.linalg.norm(ax) if code != K.J_FREEFLYER else 0.0
+            axis[j] = ax / np.linalg.norm(ax) if code != kernel.J_FREEFLYER else 0.0
             placement = model.jointPlacements[j]
             prot[j] = placement.rotation.ravel()
             ptr[j] = placement.translation
-        if jtype[1] != K.J_FREEFLYER:
+        if jtype[1] != kernel.J_FREEFLYER:
             raise ModelError("the root joint must be a free flyer")
         points: list[tuple[int, NDArray[np.float64]]] = []
         contact_pts = []
@@ -629,49 +647,81 @@ class Simulation:
         prims, hf, self.terrain_sampling_report = pack_terrain(self.terrain, self._sample_terrain)
         ph = self.physics
         c, f, a = ph.contact, ph.friction, ph.absorber
-        cparams = np.zeros(CS.N_CONTACT_PARAMS)
-        cparams[[CS.P_K, CS.P_D, CS.P_HC, CS.P_LAW]] = (
+        cparams = np.zeros(N_CONTACT_PARAMS)
+        cparams[
+            [
+                ContactParam.STIFFNESS,
+                ContactParam.DAMPING,
+                ContactParam.HUNT_CROSSLEY,
+                ContactParam.LAW,
+            ]
+        ] = (
             c.stiffness,
             c.damping,
             c.hc_damping,
             c.law_code,
         )
-        cparams[[CS.P_MUS, CS.P_MUM, CS.P_VM, CS.P_KT, CS.P_CT]] = (
+        cparams[
+            [
+                ContactParam.MU_STATIC,
+                ContactParam.MU_SLIDING,
+                ContactParam.STRIBECK_SPEED,
+                ContactParam.TANGENTIAL_STIFFNESS,
+                ContactParam.TANGENTIAL_DAMPING,
+            ]
+        ] = (
             f.mu_s,
             f.mu_m,
             f.v_m,
             f.stiffness,
             f.damping,
         )
-        cparams[CS.P_RATE] = CS.SUBSTEP_RATE
-        cparams[CS.P_RATE_SETTLED] = CS.SETTLED_SUBSTEP_RATE
-        cparams[CS.P_TRANSIENT] = CS.TRANSIENT_TIME_CONSTANTS
+        cparams[ContactParam.SUBSTEP_RATE] = contact_step.SUBSTEP_RATE
+        cparams[ContactParam.SETTLED_SUBSTEP_RATE] = contact_step.SETTLED_SUBSTEP_RATE
+        cparams[ContactParam.TRANSIENT_TIME_CONSTANTS] = contact_step.TRANSIENT_TIME_CONSTANTS
         n_feet = max(1, len(self.vehicle.footpads))
         weight_share = self.vehicle.total_mass * self.physics.gravity / n_feet
-        cparams[CS.P_LIGHT] = CS.LIGHT_LOAD_FRACTION * weight_share
-        params = np.zeros(K.N_PARAMS)
-        params[[K.P_AK, K.P_AD, K.P_AF0, K.P_AKS, K.P_ADS]] = (
+        cparams[ContactParam.LIGHT_LOAD] = contact_step.LIGHT_LOAD_FRACTION * weight_share
+        params = np.zeros(N_PARAMS)
+        params[
+            [
+                Param.ABSORBER_STIFFNESS,
+                Param.ABSORBER_DAMPING,
+                Param.ABSORBER_PRELOAD,
+                Param.STOP_STIFFNESS,
+                Param.STOP_DAMPING,
+            ]
+        ] = (
             a.stiffness,
             a.damping,
             a.preload,
             a.stop_stiffness,
             a.stop_damping,
         )
-        params[K.P_VMAX] = ph.max_speed
-        params[K.P_DT] = self.dt
-        params[K.P_THETA] = SERVO_IMPLICIT
+        params[Param.MAX_SPEED] = ph.max_speed
+        params[Param.DT] = self.dt
+        params[Param.SERVO_THETA] = SERVO_IMPLICIT
         ns = len(self.servo_idx)
         nc = len(contact_pts)
         na = len(abs_up)
         npt = len(points)
         pk = _Packer()
         h = pk.header
-        h[[K.H_NJ, K.H_NPT, K.H_NC, K.H_NA, K.H_NS, K.H_NPRIM]] = (nj, npt, nc, na, ns, len(prims))
-        h[K.H_NQ], h[K.H_NV] = model.nq, model.nv
-        pk.ints(K.I_PARENT, parent)
-        pk.ints(K.I_JTYPE, jtype)
-        pk.ints(K.I_IDXQ, idxq)
-        pk.ints(K.I_IDXV, idxv)
+        h[
+            [
+                Header.N_JOINTS,
+                Header.N_POINTS,
+                Header.N_CONTACTS,
+                Header.N_ABSORBERS,
+                Header.N_SERVOS,
+                Header.N_TERRAIN_PRIMITIVES,
+            ]
+        ] = (nj, npt, nc, na, ns, len(prims))
+        h[Header.NQ], h[Header.NV] = model.nq, model.nv
+        pk.ints(Header.I_PARENT, parent)
+        pk.ints(Header.I_JOINT_TYPE, jtype)
+        pk.ints(Header.I_IDX_Q, idxq)
+        pk.ints(Header.I_IDX_V, idxv)
         # Per joint: 0/1/2 for a revolute/prismatic axis along +x/+y/+z (3 otherwise), plus 4
         # when the placement rotation is the identity (the kernel's fast paths).
         jflags = np.zeros(nj, dtype=np.int64)
@@ -681,38 +731,38 @@ class Simulation:
                 if np.array_equal(axis[j], np.eye(3)[k]):
                     code = k
             jflags[j] = code + (4 if np.array_equal(prot[j], np.eye(3).ravel()) else 0)
-        pk.ints(K.I_JFLAGS, jflags)
-        pk.ints(K.I_PTJOINT, [p[0] for p in points])
-        pk.ints(K.I_CPT, contact_pts)
-        pk.ints(K.I_AUP, abs_up)
-        pk.ints(K.I_ALO, abs_lo)
-        pk.ints(K.I_SQ, [s[0] for s in self.servo_idx])
-        pk.ints(K.I_SV, [s[1] for s in self.servo_idx])
-        pk.reals(K.R_AXIS, axis)
-        pk.reals(K.R_ROT, prot)
-        pk.reals(K.R_TRANS, ptr)
-        pk.reals(K.R_PTLOC, np.array([p[1] for p in points]))
-        pk.reals(K.R_RADIUS, [fp.radius for fp in self.vehicle.footpads])
-        pk.reals(K.R_AREST, rest)
-        pk.reals(K.R_AMAX, smax)
-        pk.reals(K.R_STARGET, [s[2] for s in self.servo_idx])
-        pk.reals(K.R_SKP, self.servo_kp)
-        pk.reals(K.R_SKD, self.servo_kd)
-        pk.reals(K.R_STMAX, self.servo_torque_limit)
-        pk.reals(K.R_SFF, np.zeros(ns))
-        pk.reals(K.R_PRIM, prims)
+        pk.ints(Header.I_JOINT_FLAGS, jflags)
+        pk.ints(Header.I_POINT_JOINT, [p[0] for p in points])
+        pk.ints(Header.I_CONTACT_POINT, contact_pts)
+        pk.ints(Header.I_ABSORBER_UPPER_POINT, abs_up)
+        pk.ints(Header.I_ABSORBER_LOWER_POINT, abs_lo)
+        pk.ints(Header.I_SERVO_IDX_Q, [s[0] for s in self.servo_idx])
+        pk.ints(Header.I_SERVO_IDX_V, [s[1] for s in self.servo_idx])
+        pk.reals(Header.R_JOINT_AXIS, axis)
+        pk.reals(Header.R_JOINT_PLACEMENT_ROT, prot)
+        pk.reals(Header.R_JOINT_PLACEMENT_TRANS, ptr)
+        pk.reals(Header.R_POINT_LOCAL, np.array([p[1] for p in points]))
+        pk.reals(Header.R_FOOTPAD_RADIUS, [fp.radius for fp in self.vehicle.footpads])
+        pk.reals(Header.R_ABSORBER_REST_LENGTH, rest)
+        pk.reals(Header.R_ABSORBER_MAX_STROKE, smax)
+        pk.reals(Header.R_SERVO_TARGET, [s[2] for s in self.servo_idx])
+        pk.reals(Header.R_SERVO_KP, self.servo_kp)
+        pk.reals(Header.R_SERVO_KD, self.servo_kd)
+        pk.reals(Header.R_SERVO_TORQUE_LIMIT, self.servo_torque_limit)
+        pk.reals(Header.R_SERVO_FEEDFORWARD, np.zeros(ns))
+        pk.reals(Header.R_TERRAIN_PRIMITIVES, prims)
         if hf is not None:
-            h[K.H_HFNX], h[K.H_HFNY] = hf.x.size, hf.y.size
-            pk.reals(K.R_HFX, hf.x)
-            pk.reals(K.R_HFY, hf.y)
-            pk.reals(K.R_HFZ, np.ascontiguousarray(hf.z))
+            h[Header.N_HEIGHTFIELD_X], h[Header.N_HEIGHTFIELD_Y] = hf.x.size, hf.y.size
+            pk.reals(Header.R_HEIGHTFIELD_X, hf.x)
+            pk.reals(Header.R_HEIGHTFIELD_Y, hf.y)
+            pk.reals(Header.R_HEIGHTFIELD_Z, np.ascontiguousarray(hf.z))
         else:
-            pk.reals(K.R_HFX, [])
-            pk.reals(K.R_HFY, [])
-            pk.reals(K.R_HFZ, [])
-        pk.reals(K.R_PARAMS, params)
-        pk.reals(K.R_CPARAMS, cparams)
-        pk.reals(K.R_GINV, np.zeros(9 * nc * nc))
+            pk.reals(Header.R_HEIGHTFIELD_X, [])
+            pk.reals(Header.R_HEIGHTFIELD_Y, [])
+            pk.reals(Header.R_HEIGHTFIELD_Z, [])
+        pk.reals(Header.R_PARAMS, params)
+        pk.reals(Header.R_CONTACT_PARAMS, cparams)
+        pk.reals(Header.R_CONTACT_INVERSE_MASS, np.zeros(9 * nc * nc))
         # The compiled ABA (uavland.aba): body inertias (mass, centre of mass and rotational
         # inertia about it, in the joint frame), the armature (with the servo damping's
         # implicit part) and gravity; its scratch.
@@ -722,77 +772,87 @@ class Simulation:
             inertias[j, 0] = body.mass
             inertias[j, 1:4] = body.lever
             inertias[j, 4:] = np.asarray(body.inertia).ravel()
-        pk.reals(K.R_INERTIA, inertias)
-        pk.reals(K.R_ARMATURE, np.asarray(model.armature, dtype=float))
-        pk.reals(K.R_GRAVITY, np.asarray(model.gravity.linear, dtype=float))
+        pk.reals(Header.R_INERTIA, inertias)
+        pk.reals(Header.R_ARMATURE, np.asarray(model.armature, dtype=float))
+        pk.reals(Header.R_GRAVITY, np.asarray(model.gravity.linear, dtype=float))
         for slot, size in (
-            (K.W_IA, 36 * nj),
-            (K.W_PA, 6 * nj),
-            (K.W_SV, 6 * nj),
-            (K.W_SC, 6 * nj),
-            (K.W_SA, 6 * nj),
-            (K.W_S, 6 * model.nv),
-            (K.W_U, 6 * model.nv),
-            (K.W_DINV, model.nv),
-            (K.W_UU, model.nv),
-            (K.W_DROOT, 36),
-            (K.W_PA2, 6 * nj),
-            (K.W_A2, 6 * nj),
-            (K.W_UU2, model.nv),
-            (K.W_ACC2, model.nv),
-            (K.W_FACC, 3 * nc),
-            (K.W_CSTATE, CS.STATE_WIDTH * nc),
-            (K.W_CNEXT, CS.STATE_WIDTH * nc),
-            (K.W_PEAK, CS.PEAK_WIDTH * nc),
-            (K.W_TOUCH, CS.TOUCH_WIDTH * nc),
-            (K.W_IMPULSE, 3 * nc),
-            (K.W_LAW0, nc),
-            (K.W_CSCRATCH, K.contact_scratch_size(nc)),
-            (K.W_CLOCK, K.K_WIDTH),
-            (K.W_DQC, model.nv),
-            (K.W_CF1, 3 * nc),
-            (K.W_CF2, 3 * nc),
-            (K.W_TMP, K.tmp_size(nj)),
+            (Header.W_ABA_IA, 36 * nj),
+            (Header.W_ABA_PA, 6 * nj),
+            (Header.W_SPATIAL_VEL, 6 * nj),
+            (Header.W_SPATIAL_BIAS_ACC, 6 * nj),
+            (Header.W_SPATIAL_ACC, 6 * nj),
+            (Header.W_ABA_S, 6 * model.nv),
+            (Header.W_ABA_U, 6 * model.nv),
+            (Header.W_ABA_DINV, model.nv),
+            (Header.W_ABA_UU, model.nv),
+            (Header.W_ABA_DROOT, 36),
+            (Header.W_SOLVE_PA, 6 * nj),
+            (Header.W_SOLVE_SPATIAL_ACC, 6 * nj),
+            (Header.W_SOLVE_UU, model.nv),
+            (Header.W_SOLVE_ACC, model.nv),
+            (Header.W_FOOT_ACC, 3 * nc),
+            (Header.W_FRICTION_STATE, FRICTION_STATE_WIDTH * nc),
+            (Header.W_FRICTION_NEXT, FRICTION_STATE_WIDTH * nc),
+            (Header.W_CONTACT_PEAKS, PEAK_WIDTH * nc),
+            (Header.W_CONTACT_TOUCH, TOUCH_WIDTH * nc),
+            (Header.W_CONTACT_IMPULSE, 3 * nc),
+            (Header.W_NORMAL_LAW_START, nc),
+            (Header.W_CONTACT_SCRATCH, kernel.contact_scratch_size(nc)),
+            (Header.W_CLOCK, CLOCK_WIDTH),
+            (Header.W_POSITION_CORRECTION, model.nv),
+            (Header.W_CONTACT_FORCE, 3 * nc),
+            (Header.W_CORRECTION_FORCE, 3 * nc),
+            (Header.W_SCRATCH, kernel.tmp_size(nj)),
         ):
             pk.work(slot, size)
-        pk.work(K.W_ROT, 9 * nj)
-        pk.work(K.W_POS, 3 * nj)
-        pk.work(K.W_OMEGA, 3 * nj)
-        pk.work(K.W_VEL, 3 * nj)
-        pk.work(K.W_F, 3 * nj)
-        pk.work(K.W_M, 3 * nj)
-        pk.work(K.W_PTPOS, 3 * npt)
-        pk.work(K.W_PTVEL, 3 * npt)
-        pk.work(K.W_PTF, 3 * npt)
-        pk.work(K.W_PTFD, 3 * npt)
-        pk.work(K.W_COUT, K.C_WIDTH * nc)
-        pk.work(K.W_AOUT, K.A_WIDTH * na)
-        pk.work(K.W_ENERGY, K.E_WIDTH)
-        pk.work(K.W_STAU, ns)
+        pk.work(Header.W_JOINT_ROT, 9 * nj)
+        pk.work(Header.W_JOINT_POS, 3 * nj)
+        pk.work(Header.W_JOINT_OMEGA, 3 * nj)
+        pk.work(Header.W_JOINT_VEL, 3 * nj)
+        pk.work(Header.W_JOINT_FORCE, 3 * nj)
+        pk.work(Header.W_JOINT_MOMENT, 3 * nj)
+        pk.work(Header.W_POINT_POS, 3 * npt)
+        pk.work(Header.W_POINT_VEL, 3 * npt)
+        pk.work(Header.W_POINT_FORCE, 3 * npt)
+        pk.work(Header.W_POINT_DISSIPATIVE_FORCE, 3 * npt)
+        pk.work(Header.W_CONTACT_OUT, CONTACT_OUT_WIDTH * nc)
+        pk.work(Header.W_ABSORBER_OUT, ABSORBER_OUT_WIDTH * na)
+        pk.work(Header.W_ENERGY, ENERGY_WIDTH)
+        pk.work(Header.W_SERVO_TORQUE, ns)
         self._ints, self._reals, self._work = pk.build()
         self._contact_points = np.array(contact_pts, dtype=np.int64)
         self.n_contacts, self.n_absorbers = nc, na
         w = self._work
         hi = self._ints
-        self._cout = w[hi[K.W_COUT] : hi[K.W_COUT] + K.C_WIDTH * nc].reshape(nc, K.C_WIDTH)
-        self._aout = w[hi[K.W_AOUT] : hi[K.W_AOUT] + K.A_WIDTH * na].reshape(na, K.A_WIDTH)
-        self._energy = w[hi[K.W_ENERGY] : hi[K.W_ENERGY] + K.E_WIDTH]
-        self._ptpos = w[hi[K.W_PTPOS] : hi[K.W_PTPOS] + 3 * npt].reshape(npt, 3)
-        self._ptvel = w[hi[K.W_PTVEL] : hi[K.W_PTVEL] + 3 * npt].reshape(npt, 3)
-        self._ginv = self._reals[hi[K.R_GINV] : hi[K.R_GINV] + 9 * nc * nc].reshape(3 * nc, 3 * nc)
+        self._cout = w[
+            hi[Header.W_CONTACT_OUT] : hi[Header.W_CONTACT_OUT] + CONTACT_OUT_WIDTH * nc
+        ].reshape(nc, CONTACT_OUT_WIDTH)
+        self._aout = w[
+            hi[Header.W_ABSORBER_OUT] : hi[Header.W_ABSORBER_OUT] + ABSORBER_OUT_WIDTH * na
+        ].reshape(na, ABSORBER_OUT_WIDTH)
+        self._energy = w[hi[Header.W_ENERGY] : hi[Header.W_ENERGY] + ENERGY_WIDTH]
+        self._ptpos = w[hi[Header.W_POINT_POS] : hi[Header.W_POINT_POS] + 3 * npt].reshape(npt, 3)
+        self._ptvel = w[hi[Header.W_POINT_VEL] : hi[Header.W_POINT_VEL] + 3 * npt].reshape(npt, 3)
+        self._ginv = self._reals[
+            hi[Header.R_CONTACT_INVERSE_MASS] : hi[Header.R_CONTACT_INVERSE_MASS] + 9 * nc * nc
+        ].reshape(3 * nc, 3 * nc)
         # The servo targets and feedforward torques a controller writes, and the torques.
-        self._starget = self._reals[hi[K.R_STARGET] : hi[K.R_STARGET] + ns]
-        self._sff = self._reals[hi[K.R_SFF] : hi[K.R_SFF] + ns]
-        self._stau = w[hi[K.W_STAU] : hi[K.W_STAU] + ns]
+        self._starget = self._reals[hi[Header.R_SERVO_TARGET] : hi[Header.R_SERVO_TARGET] + ns]
+        self._sff = self._reals[
+            hi[Header.R_SERVO_FEEDFORWARD] : hi[Header.R_SERVO_FEEDFORWARD] + ns
+        ]
+        self._stau = w[hi[Header.W_SERVO_TORQUE] : hi[Header.W_SERVO_TORQUE] + ns]
         self._default_starget = self._starget.copy()
         self._jac = np.zeros((nc, 3, model.nv))
-        self._cstate = w[hi[K.W_CSTATE] : hi[K.W_CSTATE] + CS.STATE_WIDTH * nc].reshape(
-            nc, CS.STATE_WIDTH
-        )
-        self._peak = w[hi[K.W_PEAK] : hi[K.W_PEAK] + CS.PEAK_WIDTH * nc].reshape(nc, CS.PEAK_WIDTH)
-        self._touch = w[hi[K.W_TOUCH] : hi[K.W_TOUCH] + CS.TOUCH_WIDTH * nc].reshape(
-            nc, CS.TOUCH_WIDTH
-        )
+        self._cstate = w[
+            hi[Header.W_FRICTION_STATE] : hi[Header.W_FRICTION_STATE] + FRICTION_STATE_WIDTH * nc
+        ].reshape(nc, FRICTION_STATE_WIDTH)
+        self._peak = w[
+            hi[Header.W_CONTACT_PEAKS] : hi[Header.W_CONTACT_PEAKS] + PEAK_WIDTH * nc
+        ].reshape(nc, PEAK_WIDTH)
+        self._touch = w[
+            hi[Header.W_CONTACT_TOUCH] : hi[Header.W_CONTACT_TOUCH] + TOUCH_WIDTH * nc
+        ].reshape(nc, TOUCH_WIDTH)
 
     # ------------------------------------------------------------------------ helpers
     def servo_targets(self) -> NDArray[np.float64]:
@@ -844,11 +904,32 @@ class Simulation:
                 return f"v[{k}] ({self.model.names[j]})"
         return f"v[{k}]"
 
-    def refresh_effective_masses(self, q: NDArray[np.float64]) -> None:
-        """Recompute each contact's inverse effective mass J M^-1 J^T at q (kinematics done)."""
+    def refresh_effective_masses(
+        self, q: NDArray[np.float64], engine: EngineArrays | None = None
+    ) -> None:
+        """Recompute each contact's inverse effective mass J M^-1 J^T at q (kinematics done).
+
+        Args:
+            q: The configuration (this simulation's model's) whose kinematics the arrays hold.
+            engine: Arrays of :meth:`engine_arrays` to refresh instead of the simulation's own.
+        """
         minv = pin.computeMinverse(self.model, self.data, q)  # upper triangle filled
-        K.point_jacobians(self._ints, self._reals, self._work, self._contact_points, self._jac)
-        K.contact_inverse_mass(self._jac, minv, self._ginv)
+        if engine is None:
+            ints, reals, work, ginv = self._ints, self._reals, self._work, self._ginv
+        else:
+            ints, reals, work = engine.arrays
+            ginv = engine.contact_inverse_mass
+        kernel.point_jacobians(ints, reals, work, self._contact_points, self._jac)
+        kernel.contact_inverse_mass(self._jac, minv, ginv)
+
+    def engine_arrays(self) -> EngineArrays:
+        """A copy of the engine's three arrays, with named views (an :class:`EngineArrays`).
+
+        The copy is the caller's: the compiled functions may run on it (``kernel.kinematics(q,
+        v, *engine.arrays)``) without touching this simulation. Between runs it holds the last
+        run's final outputs (contact and absorber rows, energies, friction state).
+        """
+        return EngineArrays(self._ints.copy(), self._reals.copy(), self._work.copy())
 
     def estimate_stable_step(self, q: ArrayLike | None = None) -> float:
         """Estimated largest stable step [s] from the stiffest element.
@@ -864,7 +945,7 @@ class Simulation:
         """
         qm = self.to_model_q(self.vehicle.nominal_configuration() if q is None else q)
         vm = np.zeros(self.model.nv)
-        K.kinematics(qm, vm, self._ints, self._reals, self._work)
+        kernel.kinematics(qm, vm, self._ints, self._reals, self._work)
         self.refresh_effective_masses(qm)
         ph = self.physics
         n = max(self.n_contacts, 1)
@@ -883,12 +964,14 @@ class Simulation:
             math.sqrt(ph.friction.stiffness * g),
             ph.friction.damping * g,
         )
-        limits = {"contact (sub-steps)": CS.MAX_SUBSTEPS * CS.SUBSTEP_RATE / fastest}
+        limits = {
+            "contact (sub-steps)": contact_step.MAX_SUBSTEPS * contact_step.SUBSTEP_RATE / fastest
+        }
         if self.n_absorbers:
             hi = self._ints
             pts = np.arange(2 * self.n_absorbers, dtype=np.int64) + self.n_contacts
             jac = np.zeros((pts.size, 3, self.model.nv))
-            K.point_jacobians(hi, self._reals, self._work, pts, jac)
+            kernel.point_jacobians(hi, self._reals, self._work, pts, jac)
             minv = pin.computeMinverse(self.model, self.data, qm)
             minv = np.triu(minv) + np.triu(minv, 1).T
             g_abs = 0.0
@@ -921,7 +1004,9 @@ class Simulation:
         Args:
             q: The configuration of this simulation's model (the one the engine is at).
         """
-        elastic = float(self._energy[K.E_CONTACT] + self._energy[K.E_ABSORBER])
+        elastic = float(
+            self._energy[Energy.CONTACT_ELASTIC] + self._energy[Energy.ABSORBER_ELASTIC]
+        )
         if not self.servo_idx:
             return elastic
         kp = self.servo_kp
@@ -939,7 +1024,7 @@ class Simulation:
     def contact_depths(self, q: ArrayLike) -> NDArray[np.float64]:
         """Penetration depth of each footpad at configuration q [m] (negative: clearance)."""
         qm = self.to_model_q(q)
-        K.kinematics(qm, np.zeros(self.model.nv), self._ints, self._reals, self._work)
+        kernel.kinematics(qm, np.zeros(self.model.nv), self._ints, self._reals, self._work)
         centres = self._ptpos[self._contact_points]
         radius = np.array([f.radius for f in self.vehicle.footpads])
         h, n = self.terrain.height_and_normal(centres[:, 0], centres[:, 1])
@@ -1012,11 +1097,11 @@ class Simulation:
             t0, q_in, v_in = state.t, np.asarray(state.q), np.asarray(state.v)
             if state.contact is not None:
                 contact_state = np.asarray(state.contact, dtype=float)
-                if contact_state.shape != (self.n_contacts, CS.STATE_WIDTH):
+                if contact_state.shape != (self.n_contacts, FRICTION_STATE_WIDTH):
                     raise ParameterError(
                         "state.contact",
-                        f"must have shape ({self.n_contacts}, {CS.STATE_WIDTH}) (one friction "
-                        f"state per footpad), got {contact_state.shape}",
+                        f"must have shape ({self.n_contacts}, {FRICTION_STATE_WIDTH}) (one "
+                        f"friction state per footpad), got {contact_state.shape}",
                     )
         else:
             t0, q_in, v_in = 0.0, np.asarray(state[0]), np.asarray(state[1])
@@ -1050,11 +1135,11 @@ class Simulation:
         log_t = np.empty(n_log)
         log_q = np.empty((n_log, self.model.nq))
         log_v = np.empty((n_log, self.model.nv))
-        log_c = np.empty((n_log, nc, K.C_WIDTH))
-        log_a = np.empty((n_log, na, K.A_WIDTH))
-        log_e = np.empty((n_log, K.E_WIDTH))
+        log_c = np.empty((n_log, nc, CONTACT_OUT_WIDTH))
+        log_a = np.empty((n_log, na, ABSORBER_OUT_WIDTH))
+        log_e = np.empty((n_log, ENERGY_WIDTH))
         log_p = np.empty((n_log, nc, 3))
-        log_cs = np.empty((n_log, nc, CS.STATE_WIDTH))
+        log_cs = np.empty((n_log, nc, FRICTION_STATE_WIDTH))
         log_st = np.empty((n_log, ns))
         log_sg = np.empty((n_log, ns))
         if controller is not None and ns == 0:
@@ -1083,7 +1168,7 @@ class Simulation:
         v = packed[nq_ : nq_ + nv_]
         a = np.zeros(nv_)
         self._work[:] = 0.0  # no forces, energies or velocities carried over from a past run
-        self._cstate[:] = CS.MODE_NONE if contact_state is None else contact_state
+        self._cstate[:] = contact_step.MODE_NONE if contact_state is None else contact_state
         self._peak[:] = 0.0
         self._touch[:] = -1.0
         self._clear_effective_masses()
@@ -1094,7 +1179,7 @@ class Simulation:
         # The first computation at the start, with the effective masses of a footpad near
         # contact already in place (a touchdown start's first contact force needs them).
         if float(np.max(depth, initial=-np.inf)) > -CONTACT_PROXIMITY_M:
-            K.kinematics(q, v, ints, reals, work)  # the refresh reads the placements
+            kernel.kinematics(q, v, ints, reals, work)  # the refresh reads the placements
             self.refresh_effective_masses(q)
             refreshed_at = q.copy()
         status = self._compute(packed, a, False)
@@ -1127,11 +1212,13 @@ class Simulation:
                 next_log = min(k + log_every, n_steps)
                 # the kernel's largest depth first: one float, the footpads only past the least
                 # radius
-                if energy[K.E_MAXDEPTH] > min_radius and np.any(cout[:, K.C_DEPTH] > radius):
-                    worst_pad = int(np.argmax(cout[:, K.C_DEPTH] - radius))
+                if energy[Energy.MAX_DEPTH] > min_radius and np.any(
+                    cout[:, ContactOut.DEPTH] > radius
+                ):
+                    worst_pad = int(np.argmax(cout[:, ContactOut.DEPTH] - radius))
                     raise ContactError(
                         f"footpad {self.vehicle.footpads[worst_pad].name} tunnelled "
-                        f"{cout[worst_pad, K.C_DEPTH]:.4g} m into the terrain (radius "
+                        f"{cout[worst_pad, ContactOut.DEPTH]:.4g} m into the terrain (radius "
                         f"{radius[worst_pad]:g} m) at t = {t:.6g} s, step {k}: the contact is too "
                         "soft for this impact or dt too large",
                         time=float(t),
@@ -1151,7 +1238,7 @@ class Simulation:
                     else:
                         calm_since = None
             if k >= next_refresh:
-                if energy[K.E_MAXDEPTH] > -CONTACT_PROXIMITY_M and (
+                if energy[Energy.MAX_DEPTH] > -CONTACT_PROXIMITY_M and (
                     refreshed_at is None or _moved(q, refreshed_at)
                 ):
                     started = time.perf_counter()
@@ -1168,11 +1255,11 @@ class Simulation:
             started = time.perf_counter()
             if compiled:
                 failed = compiled_advance(packed, a, ints, reals, work, block)
-                status = int(energy[K.E_STATUS]) if failed else K.STATUS_OK
+                status = int(energy[Energy.STATUS]) if failed else kernel.STATUS_OK
                 k += failed if failed else block
             else:
                 for _ in range(block):
-                    K.stage_advance(q, v, a, ints, reals, work)
+                    kernel.stage_advance(q, v, a, ints, reals, work)
                     k += 1
                     status = self._compute(packed, a, True)
                     if status:
@@ -1269,26 +1356,32 @@ class Simulation:
             return int(compiled_compute(packed, a, ints, reals, work, advanced))
         nq, nv = self.model.nq, self.model.nv
         q, v, tau = packed[:nq], packed[nq : nq + nv], packed[nq + nv :]
-        status = int(K.stage_forces(q, v, tau, ints, reals, work, advanced))
+        status = int(kernel.stage_forces(q, v, tau, ints, reals, work, advanced))
         if status:
             return status
         a_free = pin.aba(self.model, self.data, q, v, tau)
         if self.n_contacts:
             spatial_accelerations(np.asarray(a_free), ints, reals, work)
-            K.foot_accelerations(ints, reals, work)
-            if K.stage_contacts(ints, reals, work):
+            kernel.foot_accelerations(ints, reals, work)
+            if kernel.stage_contacts(ints, reals, work):
                 tau_c, tau_q = np.zeros(nv), np.zeros(nv)
-                K.contact_generalized_forces(ints, reals, work, tau_c, K.W_CF1)
+                kernel.contact_generalized_forces(
+                    ints, reals, work, tau_c, int(Header.W_CONTACT_FORCE)
+                )
                 a_free = pin.aba(self.model, self.data, q, v, tau + tau_c)
                 # the footpads' position correction, M^-1 J^T c (see uavland.kernel)
-                K.position_correction(ints, reals, work, self.dt * np.asarray(a_free))
-                K.contact_generalized_forces(ints, reals, work, tau_q, K.W_CF2)
+                kernel.position_correction(ints, reals, work, self.dt * np.asarray(a_free))
+                kernel.contact_generalized_forces(
+                    ints, reals, work, tau_q, int(Header.W_CORRECTION_FORCE)
+                )
                 rest = np.zeros(nv)
                 gravity_only = pin.aba(self.model, self.data, q, rest, rest)
                 dq = pin.aba(self.model, self.data, q, rest, tau_q) - gravity_only
-                work[ints[K.W_DQC] : ints[K.W_DQC] + nv] = dq
+                work[
+                    ints[Header.W_POSITION_CORRECTION] : ints[Header.W_POSITION_CORRECTION] + nv
+                ] = dq
         a[:] = a_free
-        return K.STATUS_OK
+        return kernel.STATUS_OK
 
     def _diverged(self, status: int, t: float, k: int, packed: NDArray[np.float64]) -> None:
         """Raise SimulationDiverged for a failed guard at step k (time t) of the packed state.
@@ -1296,10 +1389,10 @@ class Simulation:
         The kernel's guards (:func:`uavland.kernel.stage_forces`, on both paths) return the
         status and leave the offending coordinate, an index into (q, v), in ``E_BADINDEX``.
         """
-        index = int(self._energy[K.E_BADINDEX])
+        index = int(self._energy[Energy.BAD_INDEX])
         what = (
             "a non-finite value (NaN/Inf)"
-            if status == K.STATUS_NONFINITE
+            if status == kernel.STATUS_NONFINITE
             else (f"a runaway velocity (> {self.physics.max_speed:g})")
         )
         coordinate = self._coordinate_name(index)

@@ -31,8 +31,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from uavland import kernel as K
 from uavland.errors import ParameterError
+from uavland.layout import AbsorberOut, ContactOut, Energy
 
 if TYPE_CHECKING:
     from uavland.simulation import Simulation, State
@@ -360,12 +360,12 @@ class Trajectory:
     @property
     def contact_active(self) -> NDArray[np.bool_]:
         """Contact flag per footpad, (n, n_footpads)."""
-        return _ro(self._a["contact"][:, :, K.C_ACTIVE] > 0.5)
+        return _ro(self._a["contact"][:, :, ContactOut.ACTIVE] > 0.5)
 
     @property
     def penetration(self) -> NDArray[np.float64]:
         """Penetration depth per footpad [m] (negative: clearance), (n, n_footpads)."""
-        return _ro(self._a["contact"][:, :, K.C_DEPTH].copy())
+        return _ro(self._a["contact"][:, :, ContactOut.DEPTH].copy())
 
     @property
     def normal_force(self) -> NDArray[np.float64]:
@@ -376,7 +376,7 @@ class Trajectory:
         :attr:`peak_normal_force` (a sample can miss a touchdown jump that lasts less than the
         sampling period).
         """
-        return _ro(self._a["contact"][:, :, K.C_FN].copy())
+        return _ro(self._a["contact"][:, :, ContactOut.NORMAL_FORCE].copy())
 
     @property
     def applied_normal_force(self) -> NDArray[np.float64]:
@@ -385,17 +385,19 @@ class Trajectory:
         The footpad's normal impulse over the step divided by dt: what the step applies to
         the vehicle (the contact law integrated over the step's sub-steps).
         """
-        return _ro(self._a["contact"][:, :, K.C_FNAPP].copy())
+        return _ro(self._a["contact"][:, :, ContactOut.APPLIED_NORMAL_FORCE].copy())
 
     @property
     def friction_force(self) -> NDArray[np.float64]:
         """Mean friction force per footpad over the step from each sample, world [N], (n, nf, 3)."""
-        return _ro(self._a["contact"][:, :, K.C_FTX : K.C_FTZ + 1].copy())
+        return _ro(
+            self._a["contact"][:, :, ContactOut.FRICTION_X : ContactOut.FRICTION_Z + 1].copy()
+        )
 
     @property
     def contact_normal(self) -> NDArray[np.float64]:
         """Terrain normal under each footpad, (n, n_footpads, 3)."""
-        return _ro(self._a["contact"][:, :, K.C_NX : K.C_NZ + 1].copy())
+        return _ro(self._a["contact"][:, :, ContactOut.NORMAL_X : ContactOut.NORMAL_Z + 1].copy())
 
     @property
     def contact_force(self) -> NDArray[np.float64]:
@@ -405,42 +407,42 @@ class Trajectory:
     @property
     def slip_speed(self) -> NDArray[np.float64]:
         """Tangential slip speed per footpad [m/s], (n, n_footpads)."""
-        return _ro(self._a["contact"][:, :, K.C_SLIP].copy())
+        return _ro(self._a["contact"][:, :, ContactOut.SLIP_SPEED].copy())
 
     @property
     def stroke(self) -> NDArray[np.float64]:
         """Absorber stroke per leg [m], positive in compression, (n, n_absorbers)."""
-        return _ro(self._a["absorber"][:, :, K.A_STROKE].copy())
+        return _ro(self._a["absorber"][:, :, AbsorberOut.STROKE].copy())
 
     @property
     def stroke_rate(self) -> NDArray[np.float64]:
         """Absorber stroke rate [m/s], (n, n_absorbers)."""
-        return _ro(self._a["absorber"][:, :, K.A_RATE].copy())
+        return _ro(self._a["absorber"][:, :, AbsorberOut.STROKE_RATE].copy())
 
     @property
     def absorber_force(self) -> NDArray[np.float64]:
         """Absorber force [N], positive pushing the attachments apart, (n, n_absorbers)."""
-        return _ro(self._a["absorber"][:, :, K.A_FORCE].copy())
+        return _ro(self._a["absorber"][:, :, AbsorberOut.FORCE].copy())
 
     @property
     def contact_elastic_energy(self) -> NDArray[np.float64]:
         """Elastic energy stored in the contacts, 0.4 K delta^2.5 summed [J]."""
-        return _ro(self._a["energy"][:, K.E_CONTACT].copy())
+        return _ro(self._a["energy"][:, Energy.CONTACT_ELASTIC].copy())
 
     @property
     def absorber_elastic_energy(self) -> NDArray[np.float64]:
         """Elastic energy stored in the absorbers and their stops [J]."""
-        return _ro(self._a["energy"][:, K.E_ABSORBER].copy())
+        return _ro(self._a["energy"][:, Energy.ABSORBER_ELASTIC].copy())
 
     @property
     def dissipated_energy(self) -> NDArray[np.float64]:
         """Cumulative energy dissipated by contact damping, friction and absorbers [J]."""
-        return _ro(self._a["energy"][:, K.E_DISS].copy())
+        return _ro(self._a["energy"][:, Energy.DISSIPATED].copy())
 
     @property
     def servo_work(self) -> NDArray[np.float64]:
         """Cumulative work done by the motor servos on the vehicle [J]."""
-        return _ro(self._a["energy"][:, K.E_SERVO_WORK].copy())
+        return _ro(self._a["energy"][:, Energy.SERVO_WORK].copy())
 
     @property
     def total_energy(self) -> NDArray[np.float64]:
@@ -570,19 +572,23 @@ class Trajectory:
         contact = self._a["contact"]
         width = contact.shape[2]
         per_footpad: list[tuple[str, int | None, Any]] = [
-            ("contact_active_leg{}", K.C_ACTIVE, lambda c: c > 0.5),
-            ("penetration_leg{}_m", K.C_DEPTH, None),
-            ("penetration_rate_leg{}_mps", K.C_RATE, None),
-            ("normal_force_leg{}_n", K.C_FN, None),
-            ("applied_normal_force_leg{}_n", K.C_FNAPP, None),
-            ("friction_force_x_world_leg{}_n", K.C_FTX, None),
-            ("friction_force_y_world_leg{}_n", K.C_FTY, None),
-            ("friction_force_z_world_leg{}_n", K.C_FTZ, None),
-            ("slip_speed_leg{}_mps", K.C_SLIP, None),
-            ("friction_mode_leg{}", K.C_MODE, lambda c: np.rint(c).astype(np.int64)),
-            ("contact_normal_x_world_leg{}", K.C_NX, None),
-            ("contact_normal_y_world_leg{}", K.C_NY, None),
-            ("contact_normal_z_world_leg{}", K.C_NZ, None),
+            ("contact_active_leg{}", ContactOut.ACTIVE, lambda c: c > 0.5),
+            ("penetration_leg{}_m", ContactOut.DEPTH, None),
+            ("penetration_rate_leg{}_mps", ContactOut.DEPTH_RATE, None),
+            ("normal_force_leg{}_n", ContactOut.NORMAL_FORCE, None),
+            ("applied_normal_force_leg{}_n", ContactOut.APPLIED_NORMAL_FORCE, None),
+            ("friction_force_x_world_leg{}_n", ContactOut.FRICTION_X, None),
+            ("friction_force_y_world_leg{}_n", ContactOut.FRICTION_Y, None),
+            ("friction_force_z_world_leg{}_n", ContactOut.FRICTION_Z, None),
+            ("slip_speed_leg{}_mps", ContactOut.SLIP_SPEED, None),
+            (
+                "friction_mode_leg{}",
+                ContactOut.FRICTION_MODE,
+                lambda c: np.rint(c).astype(np.int64),
+            ),
+            ("contact_normal_x_world_leg{}", ContactOut.NORMAL_X, None),
+            ("contact_normal_y_world_leg{}", ContactOut.NORMAL_Y, None),
+            ("contact_normal_z_world_leg{}", ContactOut.NORMAL_Z, None),
         ]
         legs = self._legs("footpad_legs", contact.shape[1])
         for pattern, slot, convert in per_footpad:
@@ -597,9 +603,9 @@ class Trajectory:
         absorber = self._a["absorber"]
         absorber_legs = self._legs("absorber_legs", absorber.shape[1])
         for pattern, slot in (
-            ("stroke_leg{}_m", K.A_STROKE),
-            ("stroke_rate_leg{}_mps", K.A_RATE),
-            ("absorber_force_leg{}_n", K.A_FORCE),
+            ("stroke_leg{}_m", AbsorberOut.STROKE),
+            ("stroke_rate_leg{}_mps", AbsorberOut.STROKE_RATE),
+            ("absorber_force_leg{}_n", AbsorberOut.FORCE),
         ):
             for i, leg in enumerate(absorber_legs):
                 out[pattern.format(leg)] = absorber[:, i, slot]

@@ -37,6 +37,7 @@ from uavland.errors import (
     StableStepWarning,
 )
 from uavland.gear import adapt, rest_on_terrain
+from uavland.layout import CONTACT_OUT_WIDTH
 from uavland.physics import Physics
 from uavland.simulation import Simulation
 from uavland.terrain import Flat, Slope, Terrain
@@ -917,6 +918,17 @@ def test_trajectory_npz_round_trip(short_drop: Trajectory, tmp_path: Path) -> No
     assert info.value.field == "path"
     with pytest.raises(ParameterError):
         Trajectory.load(tmp_path / "missing.npz")
+
+
+def test_engine_arrays_are_the_callers_copies(paper_sim: tuple[Simulation, np.ndarray]) -> None:
+    sim, _ = paper_sim
+    engine = sim.engine_arrays()
+    engine.work[:] = np.nan
+    engine.reals[:] = np.nan
+    again = sim.engine_arrays()
+    assert not np.any(np.isnan(again.reals))
+    assert not np.shares_memory(engine.work, again.work)
+    assert again.contact_out.shape == (sim.n_contacts, CONTACT_OUT_WIDTH)
 
 
 def test_trajectory_csv(short_drop: Trajectory, tmp_path: Path) -> None:

@@ -25,10 +25,8 @@ import numba
 import numpy as np
 import pytest
 
-from uavland import _jitcache
+from uavland import _jitcache, contact_step, kernel
 from uavland import aba as compiled
-from uavland import contact_step as CS
-from uavland import kernel as K
 from uavland.cli import main
 from uavland.constants import DEFAULT_DT
 from uavland.errors import (
@@ -37,6 +35,7 @@ from uavland.errors import (
     SimulationDiverged,
     StableStepWarning,
 )
+from uavland.layout import FRICTION_STATE_WIDTH, Energy
 from uavland.physics import Physics
 from uavland.scenarios import Start, touchdown_state
 from uavland.simulation import INPUT_QUATERNION_NORM2_TOLERANCE, Simulation, State
@@ -131,7 +130,7 @@ def _nan_time(state: State) -> State:
 
 def _nan_contact_state(state: State) -> State:
     n_pads = len(Vehicle.paper().footpads)
-    contact = np.full((n_pads, CS.STATE_WIDTH), float(CS.MODE_NONE))
+    contact = np.full((n_pads, FRICTION_STATE_WIDTH), float(contact_step.MODE_NONE))
     contact[0, 1] = math.nan  # the first footpad's anchor x
     return State(state.t, state.q, state.v, contact)
 
@@ -326,12 +325,13 @@ def test_the_kernel_reports_a_lost_quaternion_with_a_status(paper_vehicle: Vehic
     packed[:nq] = sim.to_model_q(state.q)
     packed[3:7] = 0.0
     a = np.zeros(nv)
-    status = compiled.compute(packed, a, sim._ints, sim._reals, sim._work, False)
-    assert status == K.STATUS_NONFINITE
-    assert int(sim._energy[K.E_BADINDEX]) == 3
+    engine = sim.engine_arrays()
+    status = compiled.compute(packed, a, *engine.arrays, False)
+    assert status == kernel.STATUS_NONFINITE
+    assert int(engine.energy[Energy.BAD_INDEX]) == 3
     # the step's renormalisation of a zero quaternion gives NaN (numpy's division), not an error
     q = np.zeros(7)
-    K.integrate_freeflyer(q, np.zeros(6), DEFAULT_DT)
+    kernel.integrate_freeflyer(q, np.zeros(6), DEFAULT_DT)
     assert np.isnan(q[3:7]).all()
 
 

@@ -17,10 +17,11 @@ import pinocchio as pin
 import pytest
 
 from uavland import aba as compiled
-from uavland import kernel as K
+from uavland import kernel
 from uavland.actuators import ServoParams
 from uavland.errors import ModelError, ParameterError, SimulationDiverged
 from uavland.gear import adapt
+from uavland.layout import ContactOut
 from uavland.physics import Physics
 from uavland.robots import quadruped_urdf
 from uavland.scenarios import touchdown_state
@@ -75,6 +76,7 @@ def test_compiled_aba_equals_pinocchio(
 ) -> None:
     sim = _cases(name, request, assets)
     model, data = sim.model, sim.data
+    engine = sim.engine_arrays()
     if name == "paper_servo":
         assert np.max(model.armature) > 0.0  # the implicit servo damping is exercised
     rng = np.random.default_rng(RNG_SEED)
@@ -85,8 +87,8 @@ def test_compiled_aba_equals_pinocchio(
         q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
         v = rng.normal(size=model.nv) * 2.0
         tau = rng.normal(size=model.nv) * 20.0
-        K.kinematics(q, v, sim._ints, sim._reals, sim._work)
-        compiled.aba_world(q, v, tau, a, sim._ints, sim._reals, sim._work)
+        kernel.kinematics(q, v, *engine.arrays)
+        compiled.aba_world(q, v, tau, a, *engine.arrays)
         ref = pin.aba(model, data, q, v, tau)
         worst = max(worst, float(np.max(np.abs(a - ref)) / max(1.0, np.max(np.abs(ref)))))
     assert worst < ABA_REL_TOL, f"max relative difference {worst:.3g}"
@@ -123,7 +125,10 @@ def test_both_dynamics_paths_take_the_same_steps(
         assert a.time.shape == b.time.shape
         worst_q = max(worst_q, float(np.max(np.abs(a.q - b.q))))
         worst_v = max(worst_v, float(np.max(np.abs(a.v - b.v))))
-        fa, fb = a.contact[:, :, K.C_FNAPP], b.contact[:, :, K.C_FNAPP]
+        fa, fb = (
+            a.contact[:, :, ContactOut.APPLIED_NORMAL_FORCE],
+            b.contact[:, :, ContactOut.APPLIED_NORMAL_FORCE],
+        )
         worst_f = max(worst_f, float(np.max(np.abs(fa - fb))))
         force_scale = max(force_scale, float(np.max(np.abs(fb))))
     assert worst_q < PATH_TOL and worst_v < PATH_TOL, (worst_q, worst_v)

@@ -71,7 +71,8 @@ def test_the_import_leaves_a_current_marker_beside_the_caches() -> None:
     import numba
 
     modules = [importlib.import_module(name) for name in _jitcache.COMPILED_MODULES]
-    files = [Path(str(m.__file__)) for m in modules]
+    layout = [importlib.import_module(name) for name in _jitcache.LAYOUT_MODULES]
+    files = [Path(str(m.__file__)) for m in modules + layout]
     digest = _jitcache.sources_digest(files, extra=f"numba {numba.__version__}")
     for module in modules:
         for value in vars(module).values():

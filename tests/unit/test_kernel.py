@@ -1,8 +1,8 @@
 """Unit tests of uavland.kernel: the compiled step kernel against the Pinocchio it replaces.
 
 The kernel reads its model from the flat arrays a :class:`~uavland.simulation.Simulation`
-packs (``sim._ints``, ``sim._reals``, ``sim._work``; offsets in the header slots ``K.W_*``,
-``K.I_*``, ``K.R_*``). Its points of interest are the contact frames first, then the upper and
+packs (copies from ``Simulation.engine_arrays()``; offsets in the header slots
+``uavland.layout.Header``). Its points of interest are the contact frames first, then the upper and
 lower attachment frame of each absorber.
 """
 
@@ -15,8 +15,9 @@ import pinocchio as pin
 import pytest
 
 from uavland import aba as compiled
-from uavland import kernel as K
+from uavland import kernel
 from uavland.gear import adapt
+from uavland.layout import ContactOut, Header
 from uavland.physics import Physics
 from uavland.simulation import Simulation
 from uavland.terrain import Compound, Flat, Heightfield, Slope, Step, Terrain
@@ -79,15 +80,11 @@ def _random_state(model: pin.Model, r: np.random.Generator) -> tuple[np.ndarray,
     return q, v
 
 
-def _work_block(sim: Simulation, slot: int, size: int) -> np.ndarray:
-    start = sim._ints[slot]
-    return sim._work[start : start + size]
-
-
 def test_placements_and_point_velocities_match_pinocchio(
     case: tuple[Vehicle, Simulation],
 ) -> None:
     vehicle, sim = case
+    engine = sim.engine_arrays()
     model = sim.model
     data = model.createData()
     nj = model.njoints
@@ -95,17 +92,17 @@ def test_placements_and_point_velocities_match_pinocchio(
     r = rng(1)
     for _ in range(N_STATES):
         q, v = _random_state(model, r)
-        K.kinematics(q, v, sim._ints, sim._reals, sim._work)
+        kernel.kinematics(q, v, *engine.arrays)
         pin.forwardKinematics(model, data, q, v)
         pin.updateFramePlacements(model, data)
-        rot = _work_block(sim, K.W_ROT, 9 * nj).reshape(nj, 3, 3)
-        pos = _work_block(sim, K.W_POS, 3 * nj).reshape(nj, 3)
+        rot = engine.block(Header.W_JOINT_ROT, 9 * nj).reshape(nj, 3, 3)
+        pos = engine.block(Header.W_JOINT_POS, 3 * nj).reshape(nj, 3)
         for j in range(nj):
             np.testing.assert_allclose(rot[j], data.oMi[j].rotation, rtol=0, atol=KINEMATICS_TOL)
             np.testing.assert_allclose(pos[j], data.oMi[j].translation, rtol=0, atol=KINEMATICS_TOL)
         npt = len(frames)
-        ptpos = _work_block(sim, K.W_PTPOS, 3 * npt).reshape(npt, 3)
-        ptvel = _work_block(sim, K.W_PTVEL, 3 * npt).reshape(npt, 3)
+        ptpos = engine.block(Header.W_POINT_POS, 3 * npt).reshape(npt, 3)
+        ptvel = engine.block(Header.W_POINT_VEL, 3 * npt).reshape(npt, 3)
         for i, fid in enumerate(frames):
             np.testing.assert_allclose(
                 ptpos[i], data.oMf[fid].translation, rtol=0, atol=KINEMATICS_TOL
@@ -120,11 +117,12 @@ def test_footpad_frames_match_frames_forward_kinematics(
     # The same check through the public path: Vehicle.footpad_positions uses
     # pin.framesForwardKinematics on the vehicle's own model.
     vehicle, sim = case
+    engine = sim.engine_arrays()
     r = rng(2)
     for _ in range(5):
         q, v = _random_state(sim.model, r)
-        K.kinematics(q, v, sim._ints, sim._reals, sim._work)
-        centres = sim._ptpos[sim._contact_points]
+        kernel.kinematics(q, v, *engine.arrays)
+        centres = engine.point_positions[sim._contact_points]
         np.testing.assert_allclose(
             centres, vehicle.footpad_positions(q), rtol=0, atol=KINEMATICS_TOL
         )
@@ -134,6 +132,7 @@ def test_point_jacobians_match_pinocchio(case: tuple[Vehicle, Simulation]) -> No
     # Pinocchio's free-flyer velocity is in the base frame; the LOCAL_WORLD_ALIGNED frame
     # Jacobian maps that v to the world velocity of the frame origin, as the kernel's does.
     vehicle, sim = case
+    engine = sim.engine_arrays()
     model = sim.model
     data = model.createData()
     frames = _point_frames(vehicle, sim)
@@ -142,19 +141,22 @@ def test_point_jacobians_match_pinocchio(case: tuple[Vehicle, Simulation]) -> No
     r = rng(3)
     for _ in range(N_STATES):
         q, v = _random_state(model, r)
-        K.kinematics(q, v, sim._ints, sim._reals, sim._work)
-        K.point_jacobians(sim._ints, sim._reals, sim._work, points, jac)
+        kernel.kinematics(q, v, *engine.arrays)
+        kernel.point_jacobians(*engine.arrays, points, jac)
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         for i, fid in enumerate(frames):
             expected = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
             np.testing.assert_allclose(jac[i], expected, rtol=0, atol=KINEMATICS_TOL)
             # and J v is the point velocity
-            np.testing.assert_allclose(jac[i] @ v, sim._ptvel[i], rtol=0, atol=10 * KINEMATICS_TOL)
+            np.testing.assert_allclose(
+                jac[i] @ v, engine.point_velocities[i], rtol=0, atol=10 * KINEMATICS_TOL
+            )
 
 
 def test_generalized_forces_are_the_jacobian_transpose(case: tuple[Vehicle, Simulation]) -> None:
     vehicle, sim = case
+    engine = sim.engine_arrays()
     model = sim.model
     data = model.createData()
     frames = _point_frames(vehicle, sim)
@@ -162,13 +164,13 @@ def test_generalized_forces_are_the_jacobian_transpose(case: tuple[Vehicle, Simu
     r = rng(4)
     for trial in range(N_STATES):
         q, v = _random_state(model, r)
-        K.kinematics(q, v, sim._ints, sim._reals, sim._work)
+        kernel.kinematics(q, v, *engine.arrays)
         forces = r.normal(size=(npt, 3)) * 100.0  # [N]
         if trial % 3 == 0 and npt > 1:
             forces[0] = 0.0  # the kernel skips unloaded points
-        _work_block(sim, K.W_PTF, 3 * npt)[:] = forces.ravel()
+        engine.block(Header.W_POINT_FORCE, 3 * npt)[:] = forces.ravel()
         tau = np.zeros(model.nv)
-        K._generalized_forces(sim._ints, sim._reals, sim._work, tau)
+        kernel._generalized_forces(*engine.arrays, tau)
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         expected = sum(
@@ -188,12 +190,13 @@ def test_the_stages_assemble_contact_absorber_and_servo_forces(paper_vehicle: Ve
     vehicle = paper_vehicle
     terrain = Flat()
     sim = Simulation(vehicle, terrain, Physics())
+    engine = sim.engine_arrays()
     model = sim.model
     data = model.createData()
     frames = _point_frames(vehicle, sim)
     npt = len(frames)
     nc = vehicle.n_footpads
-    ints, reals, work = sim._ints, sim._reals, sim._work
+    ints, reals, work = engine.arrays
     touchdown = adapt(vehicle, terrain)
     r = rng(5)
     in_contact = 0
@@ -210,37 +213,43 @@ def test_the_stages_assemble_contact_absorber_and_servo_forces(paper_vehicle: Ve
         q = touchdown.configuration(vehicle, touchdown.base_height - r.uniform(0.0, 4e-3))
         q[7:] += r.normal(size=model.nq - 7) * 0.01
         v = r.normal(size=model.nv) * 0.5
-        K.kinematics(q, v, ints, reals, work)
-        sim.refresh_effective_masses(q)  # the contacts' sub-steps use these
-        sim._cstate[:] = -1.0  # no friction state: each touching footpad anchors where it is
+        kernel.kinematics(q, v, ints, reals, work)
+        sim.refresh_effective_masses(q, engine=engine)  # the contacts' sub-steps use these
+        engine.friction_state[
+            :
+        ] = -1.0  # no friction state: each touching footpad anchors where it is
         tau = np.zeros(model.nv)
-        assert K.stage_forces(q, v, tau, ints, reals, work, False) == K.STATUS_OK
+        assert kernel.stage_forces(q, v, tau, ints, reals, work, False) == kernel.STATUS_OK
         # absorbers and servos
-        pf = _work_block(sim, K.W_PTF, 3 * npt).reshape(npt, 3).copy()
+        pf = engine.block(Header.W_POINT_FORCE, 3 * npt).reshape(npt, 3).copy()
         assert np.all(pf[:nc] == 0.0)  # the contacts are not in tau
         expected = jacobian_transpose(q, pf)
-        ns = int(ints[K.H_NS])
-        sv = ints[ints[K.I_SV] : ints[K.I_SV] + ns]
-        np.add.at(expected, sv, _work_block(sim, K.W_STAU, ns))
+        ns = int(ints[Header.N_SERVOS])
+        sv = ints[ints[Header.I_SERVO_IDX_V] : ints[Header.I_SERVO_IDX_V] + ns]
+        np.add.at(expected, sv, engine.block(Header.W_SERVO_TORQUE, ns))
         scale = float(np.max(np.abs(expected)))
         np.testing.assert_allclose(tau, expected, rtol=0, atol=GENERALIZED_FORCE_REL_TOL * scale)
         for k in range(len(vehicle.absorbers)):  # equal and opposite, along each absorber
             up, lo = nc + 2 * k, nc + 2 * k + 1
             np.testing.assert_allclose(pf[up], -pf[lo], rtol=0, atol=1e-12 * scale)
-            axis = sim._ptpos[lo] - sim._ptpos[up]
+            axis = engine.point_positions[lo] - engine.point_positions[up]
             assert np.linalg.norm(np.cross(pf[lo], axis)) <= 1e-12 * scale
         # the contacts over the step
         a = np.zeros(model.nv)
         compiled.aba_world(q, v, tau, a, ints, reals, work)
-        K.foot_accelerations(ints, reals, work)
-        assert K.stage_contacts(ints, reals, work)
-        in_contact += int(np.sum(sim._cout[:, K.C_FNAPP] > 0.0))
-        mean = _work_block(sim, K.W_CF1, 3 * nc).reshape(nc, 3).copy()
-        c = sim._cout
-        reported = c[:, K.C_FNAPP, None] * c[:, K.C_NX : K.C_NZ + 1] + c[:, K.C_FTX : K.C_FTZ + 1]
+        kernel.foot_accelerations(ints, reals, work)
+        assert kernel.stage_contacts(ints, reals, work)
+        in_contact += int(np.sum(engine.contact_out[:, ContactOut.APPLIED_NORMAL_FORCE] > 0.0))
+        mean = engine.block(Header.W_CONTACT_FORCE, 3 * nc).reshape(nc, 3).copy()
+        c = engine.contact_out
+        reported = (
+            c[:, ContactOut.APPLIED_NORMAL_FORCE, None]
+            * c[:, ContactOut.NORMAL_X : ContactOut.NORMAL_Z + 1]
+            + c[:, ContactOut.FRICTION_X : ContactOut.FRICTION_Z + 1]
+        )
         np.testing.assert_allclose(reported, mean, rtol=0, atol=1e-12 * np.max(np.abs(mean)))
         tau_c = np.zeros(model.nv)
-        K.contact_generalized_forces(ints, reals, work, tau_c, K.W_CF1)
+        kernel.contact_generalized_forces(ints, reals, work, tau_c, int(Header.W_CONTACT_FORCE))
         points = np.zeros((npt, 3))
         points[:nc] = mean
         expected_c = jacobian_transpose(q, points)
@@ -285,7 +294,7 @@ def test_integrate_freeflyer_matches_pin_integrate(w_dt: float, ball: Vehicle) -
         v[3:] = axis / np.linalg.norm(axis) * w_dt / dt
         expected = pin.integrate(model, q, v * dt)
         got = q.copy()
-        K.integrate_freeflyer(got, v, dt)
+        kernel.integrate_freeflyer(got, v, dt)
         np.testing.assert_allclose(got[:3], expected[:3], rtol=0, atol=INTEGRATE_TOL)
         # a quaternion and its negative are the same rotation
         sign = 1.0 if float(got[3:] @ expected[3:]) >= 0.0 else -1.0
@@ -298,7 +307,7 @@ def test_integrate_freeflyer_zero_velocity_is_identity(ball: Vehicle) -> None:
     q[:3] = (0.1, -0.2, 0.3)
     q[3:7] = np.array([0.1, 0.2, 0.3, 0.9]) / np.linalg.norm([0.1, 0.2, 0.3, 0.9])
     got = q.copy()
-    K.integrate_freeflyer(got, np.zeros(6), 1e-3)
+    kernel.integrate_freeflyer(got, np.zeros(6), 1e-3)
     np.testing.assert_allclose(got, q, rtol=0, atol=1e-16)
 
 
@@ -324,6 +333,7 @@ def test_the_kernels_terrain_is_terrain_py(paper_vehicle: Vehicle, index: int) -
     beyond them, and on a step's edge (round-off: 1e-15 m, 1e-13 for the gradients)."""
     terrain = _parity_terrains()[index]
     sim = Simulation(paper_vehicle, terrain, Physics(), warn_stable_step=False)
+    engine = sim.engine_arrays()
     r = rng(10 + index)
     pts = [tuple(p) for p in r.uniform(-2.0, 2.0, size=(400, 2))]
     fields = [terrain] if isinstance(terrain, Heightfield) else []
@@ -342,7 +352,7 @@ def test_the_kernels_terrain_is_terrain_py(paper_vehicle: Vehicle, index: int) -
     expected_h = terrain.height(xs, ys)
     expected_g = terrain.gradient(xs, ys)
     for k in range(xs.size):
-        h, gx, gy = K._terrain(float(xs[k]), float(ys[k]), sim._ints, sim._reals)
+        h, gx, gy = kernel._terrain(float(xs[k]), float(ys[k]), engine.ints, engine.reals)
         assert h == pytest.approx(float(expected_h[k]), abs=1e-15), (xs[k], ys[k])
         np.testing.assert_allclose(
             (gx, gy), expected_g[k], rtol=0, atol=1e-13, err_msg=f"at ({xs[k]}, {ys[k]})"
