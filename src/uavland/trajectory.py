@@ -32,7 +32,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from uavland.errors import ParameterError
-from uavland.layout import AbsorberOut, ContactOut, Energy
+from uavland.layout import LAYOUT_VERSION, AbsorberOut, ContactOut, Energy
 
 if TYPE_CHECKING:
     from uavland.simulation import Simulation, State
@@ -81,6 +81,36 @@ def _rotate(quat: NDArray[np.float64], vec: NDArray[np.float64]) -> NDArray[np.f
 
 #: Arrays of a trajectory file that are per footpad, not per sample.
 _PER_FOOTPAD = ("contact_peaks", "touchdown_time")
+
+
+def _layout_version(data: Any, path: Path) -> int:
+    """The layout version of an opened ``.npz`` (1 for a file written before versions)."""
+    if "layout_version" not in data.files:
+        return 1
+    raw = data["layout_version"]
+    if raw.shape != () or raw.dtype.kind not in "iu":
+        raise ParameterError(str(path), f"has a malformed layout_version {raw!r}")
+    version = int(raw)
+    if version not in _LAYOUT_CONVERTERS and version != LAYOUT_VERSION:
+        raise ParameterError(
+            str(path),
+            f"has layout version {version}; this uavland reads layout version "
+            f"{LAYOUT_VERSION} (and files written before layout versions existed, as 1): "
+            "it was written by another uavland",
+        )
+    return version
+
+
+#: Converters of older layouts' arrays to the current one, by the version they read (none yet:
+#: the layout is still version 1's).
+_LAYOUT_CONVERTERS: dict[int, Any] = {}
+
+
+def _convert_layout(arrays: dict[str, NDArray[Any]], version: int) -> dict[str, NDArray[Any]]:
+    """Arrays of a file of layout ``version`` in the current layout."""
+    while version != LAYOUT_VERSION:
+        arrays, version = _LAYOUT_CONVERTERS[version](arrays)
+    return arrays
 
 
 def _check_samples(arrays: dict[str, NDArray[Any]], path: Path) -> None:
@@ -663,26 +693,47 @@ class Trajectory:
 
     # ------------------------------------------------------------------ I/O
     def save(self, path: str | Path) -> Path:
-        """Save as a compressed ``.npz`` (arrays and JSON metadata)."""
+        """Save as a compressed ``.npz``: the arrays, JSON metadata and ``layout_version``.
+
+        ``layout_version`` (an integer, :data:`uavland.layout.LAYOUT_VERSION`) names the layout
+        of the per-sample tables (the columns of ``contact``, ``absorber``, ``energy`` and
+        ``contact_state``); :meth:`load` reads it back.
+        """
         path = Path(path)
         if path.suffix != ".npz":
             raise ParameterError("path", f"must end in .npz, got {str(path)!r}")
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays: dict[str, Any] = dict(self._a)
-        np.savez_compressed(path, meta=np.array(json.dumps(self.meta)), **arrays)
+        np.savez_compressed(
+            path,
+            meta=np.array(json.dumps(self.meta)),
+            layout_version=np.array(LAYOUT_VERSION, dtype=np.int64),
+            **arrays,
+        )
         return path
 
     @classmethod
     def load(cls, path: str | Path) -> Trajectory:
-        """Load a trajectory saved by :meth:`save`."""
+        """Load a trajectory saved by :meth:`save`.
+
+        A file without ``layout_version`` was written before the layout had a version: its
+        layout is version 1's, and it loads as it is.
+
+        Raises:
+            ParameterError: No such file, a file of another layout version than
+                :data:`uavland.layout.LAYOUT_VERSION` (written by another uavland), or
+                damaged samples.
+        """
         path = Path(path)
         if not path.is_file():
             raise ParameterError("path", f"no such file: {str(path)!r}")
         with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files if k != "meta"}
+            skip = ("meta", "layout_version")
+            arrays = {k: data[k] for k in data.files if k not in skip}
             meta = json.loads(str(data["meta"])) if "meta" in data.files else {}
+            version = _layout_version(data, path)
         _check_samples(arrays, path)
-        return cls(arrays, meta)
+        return cls(_convert_layout(arrays, version), meta)
 
     def to_csv(self, path: str | Path, *, full: bool = False) -> Path:
         """Export the time series as CSV, one row per sample, SI units (no pandas needed).

@@ -15,6 +15,7 @@ Modelling facts these tests rely on (see :mod:`uavland.simulation`):
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import site
 import sysconfig
@@ -37,7 +38,7 @@ from uavland.errors import (
     StableStepWarning,
 )
 from uavland.gear import adapt, rest_on_terrain
-from uavland.layout import CONTACT_OUT_WIDTH
+from uavland.layout import CONTACT_OUT_WIDTH, LAYOUT_VERSION
 from uavland.physics import Physics
 from uavland.simulation import Simulation
 from uavland.terrain import Flat, Slope, Terrain
@@ -918,6 +919,43 @@ def test_trajectory_npz_round_trip(short_drop: Trajectory, tmp_path: Path) -> No
     assert info.value.field == "path"
     with pytest.raises(ParameterError):
         Trajectory.load(tmp_path / "missing.npz")
+
+
+def test_a_saved_trajectory_names_its_layout_version(
+    short_drop: Trajectory, tmp_path: Path
+) -> None:
+    path = short_drop.save(tmp_path / "drop.npz")
+    with np.load(path) as data:
+        assert int(data["layout_version"]) == LAYOUT_VERSION
+    assert "layout_version" not in Trajectory.load(path)._a  # not a logged array
+
+
+def test_a_file_written_before_layout_versions_loads(
+    short_drop: Trajectory, tmp_path: Path
+) -> None:
+    # What Trajectory.save wrote before the layout had a version: the arrays and the meta.
+    path = tmp_path / "unversioned.npz"
+    np.savez_compressed(path, meta=np.array(json.dumps(short_drop.meta)), **short_drop._a)
+    loaded = Trajectory.load(path)
+    assert loaded.meta == short_drop.meta
+    for key, array in short_drop._a.items():
+        np.testing.assert_array_equal(getattr(loaded, key), array)
+    np.testing.assert_array_equal(loaded.normal_force, short_drop.normal_force)
+
+
+@pytest.mark.parametrize("version", [LAYOUT_VERSION + 1, 0])
+def test_a_file_of_an_unknown_layout_version_is_refused(
+    short_drop: Trajectory, tmp_path: Path, version: int
+) -> None:
+    path = tmp_path / "future.npz"
+    meta = np.array(json.dumps(short_drop.meta))
+    np.savez_compressed(path, meta=meta, layout_version=np.array(version), **short_drop._a)
+    with pytest.raises(ParameterError) as info:
+        Trajectory.load(path)
+    message = str(info.value)
+    assert str(path) in message
+    assert f"layout version {version}" in message
+    assert f"reads layout version {LAYOUT_VERSION}" in message
 
 
 def test_engine_arrays_are_the_callers_copies(paper_sim: tuple[Simulation, np.ndarray]) -> None:
