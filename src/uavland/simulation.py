@@ -145,6 +145,8 @@ class State:
             slider's velocity (3) [m/s] and the contact's age [s], see
             :mod:`uavland.contact_step`; None for a state without contact (its footpads must
             start clear of the terrain).
+
+    The arrays are read-only copies of those given (floats).
     """
 
     t: float
@@ -152,11 +154,14 @@ class State:
     v: NDArray[np.float64]
     contact: NDArray[np.float64] | None = None
 
-    @classmethod
-    def at_rest(cls, q: ArrayLike, t: float = 0.0) -> State:
-        """A state at configuration q with zero velocity."""
-        qq = np.array(q, dtype=float)
-        return cls(t, qq, np.zeros(0))
+    def __post_init__(self) -> None:
+        """Hold read-only float copies of the arrays (a state never changes once made)."""
+        for name in ("q", "v", "contact"):
+            value = getattr(self, name)
+            if value is not None:
+                array = np.array(value, dtype=float)
+                array.flags.writeable = False
+                object.__setattr__(self, name, array)
 
 
 def _joint_code(joint: pin.JointModel) -> tuple[int, NDArray[np.float64]]:

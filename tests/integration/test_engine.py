@@ -40,7 +40,7 @@ from uavland.errors import (
 from uavland.gear import adapt, rest_on_terrain
 from uavland.layout import CONTACT_OUT_WIDTH, LAYOUT_VERSION
 from uavland.physics import Physics
-from uavland.simulation import Simulation
+from uavland.simulation import Simulation, State
 from uavland.terrain import Flat, Slope, Terrain
 from uavland.trajectory import Trajectory
 from uavland.vehicle.model import Footpad, Vehicle
@@ -956,6 +956,19 @@ def test_a_file_of_an_unknown_layout_version_is_refused(
     assert str(path) in message
     assert f"layout version {version}" in message
     assert f"reads layout version {LAYOUT_VERSION}" in message
+
+
+def test_a_state_holds_read_only_copies(paper_sim: tuple[Simulation, np.ndarray]) -> None:
+    sim, q = paper_sim
+    q_list = [float(x) for x in q]
+    v = np.zeros(sim.vehicle.nv, dtype=np.float32)
+    state = State(0.0, q_list, v)  # type: ignore[arg-type]
+    v[0] = 1.0
+    assert state.v[0] == 0.0 and state.v.dtype == np.float64
+    assert isinstance(state.q, np.ndarray) and state.q.tolist() == q_list
+    for array in (state.q, state.v):
+        assert not array.flags.writeable
+    assert State(0.0, q, v).contact is None
 
 
 def test_engine_arrays_are_the_callers_copies(paper_sim: tuple[Simulation, np.ndarray]) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -114,7 +115,9 @@ JUMP_REL_TOL = 1e-3
 @pytest.mark.parametrize("lift", [0.0, 1e-6])
 def test_a_touchdown_start_peaks_at_the_jump(paper_vehicle: Vehicle, lift: float) -> None:
     state, targets = touchdown_state(paper_vehicle, Flat(), vz=1.5, start="touchdown")
-    state.q[2] += lift
+    q = state.q.copy()  # a State's arrays are read-only
+    q[2] += lift
+    state = dataclasses.replace(state, q=q)
     physics = Physics.paper()
     sim = Simulation(paper_vehicle, Flat(), physics, targets=targets)
     traj = sim.run(state, 0.05)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from numpy.typing import ArrayLike, NDArray
 
-from uavland import kernel as K
+from uavland import kernel
 from uavland.errors import ParameterError
 from uavland.scenarios import drop_test
 from uavland.simulation import Simulation, State, pack_terrain
@@ -117,7 +117,7 @@ def test_a_footpad_leaving_the_sampled_square_warns(uav: Vehicle) -> None:
     q = uav.nominal_configuration()
     q[2] += 0.5  # well clear of the 2 cm bumps
     with pytest.warns(TerrainSamplingWarning, match="left the sampled square"):
-        sim.run(State.at_rest(q), 0.01)
+        sim.run(State(0.0, q, np.zeros(0)), 0.01)
 
 
 def test_only_the_parts_without_compiled_form_are_sampled() -> None:
@@ -125,7 +125,7 @@ def test_only_the_parts_without_compiled_form_are_sampled() -> None:
     prims, field, report = pack_terrain(
         Compound(slope, Bumps()), lambda t: sample_terrain(t, half_extent_m=0.5)
     )
-    assert [int(k) for k in prims[:, 0]] == [K.T_SLOPE, K.T_HEIGHTFIELD]
+    assert [int(k) for k in prims[:, 0]] == [kernel.T_SLOPE, kernel.T_HEIGHTFIELD]
     assert report is not None and report.terrain == Bumps().describe()
     assert field is not None and field.bounds == ((-0.5, 0.5), (-0.5, 0.5))
     # a heightfield on its own is used as it is, with no report
