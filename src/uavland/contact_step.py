@@ -179,10 +179,10 @@ def substep_count(
         )
         if rate > fastest:
             fastest = rate
-        s8 = FRICTION_STATE_WIDTH * c
+        row = FRICTION_STATE_WIDTH * c
         if (
-            state[s8] != MODE_STICK  # touching down in this step, or sliding
-            or state[s8 + FrictionState.AGE] * rate
+            state[row + FrictionState.MODE] != MODE_STICK  # touching down in this step, or sliding
+            or state[row + FrictionState.AGE] * rate
             < par[ContactParam.TRANSIENT_TIME_CONSTANTS]  # just touched down
             or law0[c] < par[ContactParam.LIGHT_LOAD]  # lightly loaded: may lift off
             or abs(u) * dt > DEPTH_CHANGE_FRACTION * depth0[c]  # compressing or rebounding
@@ -281,31 +281,33 @@ def footpads_step(
     # ---- the state at the step's start: law values, friction state, first coupling forces
     for c in range(nc):
         o = 3 * c
-        s8 = FRICTION_STATE_WIDTH * c
+        row = FRICTION_STATE_WIDTH * c
         nx, ny, nz = nrm[o], nrm[o + 1], nrm[o + 2]
         depth = depth0[c]
         fprev[o] = fprev[o + 1] = fprev[o + 2] = 0.0
-        zx = pos[o] - state_next[s8 + 1]
-        zy = pos[o + 1] - state_next[s8 + 2]
-        zz = pos[o + 2] - state_next[s8 + 3]
+        zx = pos[o] - state_next[row + FrictionState.ANCHOR_X]
+        zy = pos[o + 1] - state_next[row + FrictionState.ANCHOR_Y]
+        zz = pos[o + 2] - state_next[row + FrictionState.ANCHOR_Z]
         zn = _dot(zx, zy, zz, nx, ny, nz)
         zx, zy, zz = zx - zn * nx, zy - zn * ny, zz - zn * nz
         rate = -_dot(nx, ny, nz, vel[o], vel[o + 1], vel[o + 2])
         if depth < 0.0 or (depth == 0.0 and rate <= 0.0):
-            if state_next[s8] != MODE_NONE:  # left the ground since: the pad lets go
+            # left the ground since: the pad lets go
+            if state_next[row + FrictionState.MODE] != MODE_NONE:
                 released += 0.5 * kt * _dot(zx, zy, zz, zx, zy, zz)
-            state_next[s8] = MODE_NONE
+            state_next[row + FrictionState.MODE] = MODE_NONE
             continue
         fn = law0[c]
         if fn > peak[PEAK_WIDTH * c]:
             peak[PEAK_WIDTH * c] = fn
             peak[PEAK_WIDTH * c + 1] = t_start
-        if state_next[s8] == MODE_NONE:  # in contact without a friction state: anchor here
-            state_next[s8] = MODE_STICK
-            state_next[s8 + FrictionState.AGE] = 0.0
+        # in contact without a friction state: anchor here
+        if state_next[row + FrictionState.MODE] == MODE_NONE:
+            state_next[row + FrictionState.MODE] = MODE_STICK
+            state_next[row + FrictionState.AGE] = 0.0
             for a in range(3):
-                state_next[s8 + 1 + a] = pos[o + a]
-                state_next[s8 + 4 + a] = 0.0
+                state_next[row + FrictionState.ANCHOR_X + a] = pos[o + a]
+                state_next[row + FrictionState.SLIP_X + a] = 0.0
             zx = zy = zz = 0.0
             if touch[2 * c] < 0.0:  # touching from the run's start: its touchdown is now
                 touch[2 * c] = t_start
@@ -320,7 +322,7 @@ def footpads_step(
         t_sub = sub * h
         for c in range(nc):
             o = 3 * c
-            s8 = FRICTION_STATE_WIDTH * c
+            row = FRICTION_STATE_WIDTH * c
             nx, ny, nz = nrm[o], nrm[o + 1], nrm[o + 2]
             # contact-free acceleration plus the other footpads' pull through the vehicle
             ax, ay, az = acc[o], acc[o + 1], acc[o + 2]
@@ -340,7 +342,7 @@ def footpads_step(
             rate = -_dot(nx, ny, nz, wx, wy, wz)
             remaining = h
             t_here = t_sub
-            if state_next[s8] == MODE_NONE:
+            if state_next[row + FrictionState.MODE] == MODE_NONE:
                 # free flight; touchdown inside this sub-step?
                 accel_n = -_dot(nx, ny, nz, ax, ay, az)
                 tc = crossing_time(depth, rate, accel_n, h)
@@ -360,13 +362,13 @@ def footpads_step(
                 depth = 0.0
                 rate = -_dot(nx, ny, nz, wx, wy, wz)
                 # the pad touches: its spring is unstretched, anchored where it touched
-                state_next[s8] = MODE_STICK
+                state_next[row + FrictionState.MODE] = MODE_STICK
                 state_next[
-                    s8 + FrictionState.AGE
+                    row + FrictionState.AGE
                 ] = -t_here  # the age at the step's end: dt - t_here
                 for a in range(3):
-                    state_next[s8 + 1 + a] = pos[o + a] + dp[o + a]
-                    state_next[s8 + 4 + a] = 0.0
+                    state_next[row + FrictionState.ANCHOR_X + a] = pos[o + a] + dp[o + a]
+                    state_next[row + FrictionState.SLIP_X + a] = 0.0
                 if touch[2 * c] < 0.0:
                     touch[2 * c] = t_start + t_here
                 if law == KELVIN_VOIGT and dd * rate > peak[PEAK_WIDTH * c]:  # the jump D delta_dot
@@ -433,22 +435,22 @@ def footpads_step(
             if depth_end <= 0.0:
                 frac0 = depth / (depth - depth_end) if depth > depth_end else 1.0
                 touch[2 * c + 1] = t_start + t_here + frac0 * remaining
-                zx = pos[o] + dp[o] - state_next[s8 + 1]
-                zy = pos[o + 1] + dp[o + 1] - state_next[s8 + 2]
-                zz = pos[o + 2] + dp[o + 2] - state_next[s8 + 3]
+                zx = pos[o] + dp[o] - state_next[row + FrictionState.ANCHOR_X]
+                zy = pos[o + 1] + dp[o + 1] - state_next[row + FrictionState.ANCHOR_Y]
+                zz = pos[o + 2] + dp[o + 2] - state_next[row + FrictionState.ANCHOR_Z]
                 zn = _dot(zx, zy, zz, nx, ny, nz)
                 zx, zy, zz = zx - zn * nx, zy - zn * ny, zz - zn * nz
                 dissipated += 0.5 * kt * _dot(zx, zy, zz, zx, zy, zz)
-                state_next[s8] = MODE_NONE
+                state_next[row + FrictionState.MODE] = MODE_NONE
         for k in range(n3):
             fprev[k] = fnow[k]
     for c in range(nc):
         o = 3 * c
-        s8 = FRICTION_STATE_WIDTH * c
-        if state_next[s8] == MODE_NONE:
-            state_next[s8 + FrictionState.AGE] = 0.0
+        row = FRICTION_STATE_WIDTH * c
+        if state_next[row + FrictionState.MODE] == MODE_NONE:
+            state_next[row + FrictionState.AGE] = 0.0
         else:
-            state_next[s8 + FrictionState.AGE] += dt
+            state_next[row + FrictionState.AGE] += dt
         fn_mean = _dot(nrm[o], nrm[o + 1], nrm[o + 2], impulse[o], impulse[o + 1], impulse[o + 2])
         fn_mean /= dt
         if fn_mean > peak[PEAK_WIDTH * c + 2]:
@@ -543,7 +545,7 @@ def _contact_substep(
     footpad's ``w``, ``dp`` and friction state ``st``.
     """
     o = 3 * c
-    s8 = FRICTION_STATE_WIDTH * c
+    row = FRICTION_STATE_WIDTH * c
     mu_static, mu_sliding, stribeck_speed = (
         par[ContactParam.MU_STATIC],
         par[ContactParam.MU_SLIDING],
@@ -551,7 +553,11 @@ def _contact_substep(
     )
     kt, ct = par[ContactParam.TANGENTIAL_STIFFNESS], par[ContactParam.TANGENTIAL_DAMPING]
     # the pad's stretch and the tangential velocity
-    zx, zy, zz = px - st[s8 + 1], py - st[s8 + 2], pz - st[s8 + 3]
+    zx, zy, zz = (
+        px - st[row + FrictionState.ANCHOR_X],
+        py - st[row + FrictionState.ANCHOR_Y],
+        pz - st[row + FrictionState.ANCHOR_Z],
+    )
     zn = zx * nx + zy * ny + zz * nz
     zx, zy, zz = zx - zn * nx, zy - zn * ny, zz - zn * nz
     wn = wx * nx + wy * ny + wz * nz
@@ -606,7 +612,11 @@ def _contact_substep(
     e_start = 0.5 * kt * (zx * zx + zy * zy + zz * zz)
     if fn_mid > 0.0:
         # the limit: mu of the slider's speed over the last sub-step (mu_s from rest)
-        sx, sy, sz = st[s8 + 4], st[s8 + 5], st[s8 + 6]
+        sx, sy, sz = (
+            st[row + FrictionState.SLIP_X],
+            st[row + FrictionState.SLIP_Y],
+            st[row + FrictionState.SLIP_Z],
+        )
         mu = stribeck_scalar(
             math.sqrt(sx * sx + sy * sy + sz * sz), mu_static, mu_sliding, stribeck_speed
         )
@@ -623,8 +633,10 @@ def _contact_substep(
             dp[o] += dpx
             dp[o + 1] += dpy
             dp[o + 2] += dpz
-            st[s8] = MODE_STICK
-            st[s8 + 4] = st[s8 + 5] = st[s8 + 6] = 0.0
+            st[row + FrictionState.MODE] = MODE_STICK
+            st[row + FrictionState.SLIP_X] = 0.0
+            st[row + FrictionState.SLIP_Y] = 0.0
+            st[row + FrictionState.SLIP_Z] = 0.0
             fx, fy, fz = fn_mid * nx + ftx, fn_mid * ny + fty, fn_mid * nz + ftz
             return fx, fy, fz, diss, law_mid, d_mid
         # Slides: the friction force is the limit, along the pad's force, held over the
@@ -701,11 +713,23 @@ def _contact_substep(
     else:
         ax_, ay_, az_ = ex - trx, ey - tr_y, ez - trz
     # its speed (the tangential part of the anchor's move), for the next sub-step's mu
-    vx, vy, vz = (ax_ - st[s8 + 1]) / hh, (ay_ - st[s8 + 2]) / hh, (az_ - st[s8 + 3]) / hh
+    vx, vy, vz = (
+        (ax_ - st[row + FrictionState.ANCHOR_X]) / hh,
+        (ay_ - st[row + FrictionState.ANCHOR_Y]) / hh,
+        (az_ - st[row + FrictionState.ANCHOR_Z]) / hh,
+    )
     vn = vx * nx + vy * ny + vz * nz
-    st[s8 + 4], st[s8 + 5], st[s8 + 6] = vx - vn * nx, vy - vn * ny, vz - vn * nz
-    st[s8 + 1], st[s8 + 2], st[s8 + 3] = ax_, ay_, az_
-    st[s8] = mode
+    (
+        st[row + FrictionState.SLIP_X],
+        st[row + FrictionState.SLIP_Y],
+        st[row + FrictionState.SLIP_Z],
+    ) = vx - vn * nx, vy - vn * ny, vz - vn * nz
+    (
+        st[row + FrictionState.ANCHOR_X],
+        st[row + FrictionState.ANCHOR_Y],
+        st[row + FrictionState.ANCHOR_Z],
+    ) = ax_, ay_, az_
+    st[row + FrictionState.MODE] = mode
     e_end = 0.5 * kt * min(trial, hold) ** 2
     # dissipated: the normal damping's, and the friction's work less the spring's gain
     dptx, dpty, dptz = dpx - dpn * nx, dpy - dpn * ny, dpz - dpn * nz

@@ -66,6 +66,7 @@ from uavland.layout import (
     Clock,
     ContactOut,
     Energy,
+    FrictionState,
     Header,
     Param,
 )
@@ -699,7 +700,7 @@ def stage_forces(
     energy = work[ints[Header.W_ENERGY] : ints[Header.W_ENERGY] + ENERGY_WIDTH]
     kinematics(q, v, ints, reals, work)
     pf = work[ints[Header.W_POINT_FORCE] : ints[Header.W_POINT_FORCE] + 3 * npt]
-    pfd = work[
+    pf_dissipative = work[
         ints[Header.W_POINT_DISSIPATIVE_FORCE] : ints[Header.W_POINT_DISSIPATIVE_FORCE] + 3 * npt
     ]
     ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
@@ -707,16 +708,22 @@ def stage_forces(
     if advanced:
         d = 0.0
         for i in range(3 * npt):
-            d -= pfd[i] * pvel[i]
+            d -= pf_dissipative[i] * pvel[i]
         energy[Energy.DISSIPATED] += dt * d
     for i in range(3 * npt):
         pf[i] = 0.0
-        pfd[i] = 0.0
+        pf_dissipative[i] = 0.0
     # ---- absorbers
-    aup = ints[ints[Header.I_ABSORBER_UPPER_POINT] : ints[Header.I_ABSORBER_UPPER_POINT] + na]
-    alo = ints[ints[Header.I_ABSORBER_LOWER_POINT] : ints[Header.I_ABSORBER_LOWER_POINT] + na]
-    arest = reals[ints[Header.R_ABSORBER_REST_LENGTH] : ints[Header.R_ABSORBER_REST_LENGTH] + na]
-    amax = reals[ints[Header.R_ABSORBER_MAX_STROKE] : ints[Header.R_ABSORBER_MAX_STROKE] + na]
+    upper_points = ints[
+        ints[Header.I_ABSORBER_UPPER_POINT] : ints[Header.I_ABSORBER_UPPER_POINT] + na
+    ]
+    lower_points = ints[
+        ints[Header.I_ABSORBER_LOWER_POINT] : ints[Header.I_ABSORBER_LOWER_POINT] + na
+    ]
+    rest_length = reals[
+        ints[Header.R_ABSORBER_REST_LENGTH] : ints[Header.R_ABSORBER_REST_LENGTH] + na
+    ]
+    max_stroke = reals[ints[Header.R_ABSORBER_MAX_STROKE] : ints[Header.R_ABSORBER_MAX_STROKE] + na]
     aout = work[ints[Header.W_ABSORBER_OUT] : ints[Header.W_ABSORBER_OUT] + ABSORBER_OUT_WIDTH * na]
     stiffness = reals[par + Param.ABSORBER_STIFFNESS]
     damping = reals[par + Param.ABSORBER_DAMPING]
@@ -725,8 +732,8 @@ def stage_forces(
     stop_d = reals[par + Param.STOP_DAMPING]
     e_abs = 0.0
     for k in range(na):
-        u = aup[k]
-        lo = alo[k]
+        u = upper_points[k]
+        lo = lower_points[k]
         dx = ppos[3 * lo] - ppos[3 * u]
         dy = ppos[3 * lo + 1] - ppos[3 * u + 1]
         dz = ppos[3 * lo + 2] - ppos[3 * u + 2]
@@ -737,11 +744,11 @@ def stage_forces(
             + uy * (pvel[3 * lo + 1] - pvel[3 * u + 1])
             + uz * (pvel[3 * lo + 2] - pvel[3 * u + 2])
         )
-        stroke = arest[k] - length
+        stroke = rest_length[k] - length
         force, fd = absorber_force_parts_scalar(
-            stroke, rate, amax[k], stiffness, damping, preload, stop_k, stop_d
+            stroke, rate, max_stroke[k], stiffness, damping, preload, stop_k, stop_d
         )
-        e_abs += absorber_energy_scalar(stroke, amax[k], stiffness, preload, stop_k)
+        e_abs += absorber_energy_scalar(stroke, max_stroke[k], stiffness, preload, stop_k)
         aout[ABSORBER_OUT_WIDTH * k + AbsorberOut.STROKE] = stroke
         aout[ABSORBER_OUT_WIDTH * k + AbsorberOut.STROKE_RATE] = rate
         aout[ABSORBER_OUT_WIDTH * k + AbsorberOut.FORCE] = force
@@ -751,12 +758,12 @@ def stage_forces(
         pf[3 * u] -= force * ux
         pf[3 * u + 1] -= force * uy
         pf[3 * u + 2] -= force * uz
-        pfd[3 * lo] += fd * ux
-        pfd[3 * lo + 1] += fd * uy
-        pfd[3 * lo + 2] += fd * uz
-        pfd[3 * u] -= fd * ux
-        pfd[3 * u + 1] -= fd * uy
-        pfd[3 * u + 2] -= fd * uz
+        pf_dissipative[3 * lo] += fd * ux
+        pf_dissipative[3 * lo + 1] += fd * uy
+        pf_dissipative[3 * lo + 2] += fd * uz
+        pf_dissipative[3 * u] -= fd * ux
+        pf_dissipative[3 * u + 1] -= fd * uy
+        pf_dissipative[3 * u + 2] -= fd * uz
     energy[Energy.ABSORBER_ELASTIC] = e_abs
     for i in range(tau.size):
         tau[i] = 0.0
@@ -902,7 +909,7 @@ def stage_contacts(
     touch = work[ints[Header.W_CONTACT_TOUCH] : ints[Header.W_CONTACT_TOUCH] + TOUCH_WIDTH * nc]
     impulse = work[ints[Header.W_CONTACT_IMPULSE] : ints[Header.W_CONTACT_IMPULSE] + n3]
     law0 = work[ints[Header.W_NORMAL_LAW_START] : ints[Header.W_NORMAL_LAW_START] + nc]
-    # the scratch block (CONTACT_SCRATCH): the footpad integrator's own, then the footpads'
+    # the scratch block (Header.W_CONTACT_SCRATCH): the footpad integrator's own, then the footpads'
     # positions, velocities, normals (3 nc each), depths, flags and W traces (nc each)
     sc = ints[Header.W_CONTACT_SCRATCH]
     own = sc + FOOTPAD_SCRATCH * nc + 9
@@ -932,7 +939,9 @@ def stage_contacts(
         g_tangent[c] = 2.0 * cout[o + ContactOut.TANGENTIAL_INVERSE_MASS]
         row = 3 * c * n3 + 3 * c
         g_normal[c] = wdel[row] + wdel[row + n3 + 1] + wdel[row + 2 * n3 + 2] - g_tangent[c]
-        touching = depth0[c] > 0.0 or cstate[FRICTION_STATE_WIDTH * c] != MODE_NONE
+        touching = (
+            depth0[c] > 0.0 or cstate[FRICTION_STATE_WIDTH * c + FrictionState.MODE] != MODE_NONE
+        )
         if not touching:
             accel_n = -(
                 nrm[3 * c] * facc[3 * c]
@@ -997,7 +1006,7 @@ def stage_contacts(
         cout[o + ContactOut.FRICTION_X] = (ix - jn * nx) / dt
         cout[o + ContactOut.FRICTION_Y] = (iy - jn * ny) / dt
         cout[o + ContactOut.FRICTION_Z] = (iz - jn * nz) / dt
-        cout[o + ContactOut.FRICTION_MODE] = cnext[FRICTION_STATE_WIDTH * c]
+        cout[o + ContactOut.FRICTION_MODE] = cnext[FRICTION_STATE_WIDTH * c + FrictionState.MODE]
     return any_active
 
 
@@ -1048,8 +1057,8 @@ def position_correction(
     for c in range(nc):
         o = 3 * c
         if (
-            cnext[FRICTION_STATE_WIDTH * c] == MODE_NONE
-            and cstate[FRICTION_STATE_WIDTH * c] == MODE_NONE
+            cnext[FRICTION_STATE_WIDTH * c + FrictionState.MODE] == MODE_NONE
+            and cstate[FRICTION_STATE_WIDTH * c + FrictionState.MODE] == MODE_NONE
         ):
             cf2[o] = cf2[o + 1] = cf2[o + 2] = 0.0  # in flight over the whole step
             continue
