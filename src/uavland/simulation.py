@@ -928,11 +928,14 @@ class Simulation:
         kernel.contact_inverse_mass(self._jac, minv, ginv)
 
     def engine_arrays(self) -> EngineArrays:
-        """A copy of the engine's three arrays, with named views (an :class:`EngineArrays`).
+        """A copy of the engine's three arrays, with named views.
 
         The copy is the caller's: the compiled functions may run on it (``kernel.kinematics(q,
         v, *engine.arrays)``) without touching this simulation. Between runs it holds the last
         run's final outputs (contact and absorber rows, energies, friction state).
+
+        Returns:
+            A :class:`~uavland.layout.EngineArrays` of copies of ints, reals and work.
         """
         return EngineArrays(self._ints.copy(), self._reals.copy(), self._work.copy())
 
