@@ -47,7 +47,8 @@ from typing import Any
 import numpy as np
 
 import uavland as ul
-from uavland import kernel as K
+from uavland import kernel
+from uavland.layout import ContactOut
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _common import header_lines, machine_info, now_iso, print_json, versions  # noqa: E402
@@ -101,7 +102,9 @@ def uavland_drop(dt: float, duration: float, mu: float | None = None) -> dict[st
         physics=physics_with_mu(mu),
     )
     tr = result.trajectory
-    fn_applied = tr.contact[:, :, K.C_FNAPP] * tr.contact[:, :, K.C_NZ]
+    fn_applied = (
+        tr.contact[:, :, ContactOut.APPLIED_NORMAL_FORCE] * tr.contact[:, :, ContactOut.NORMAL_Z]
+    )
     figures = drop_figures(
         tr.time,
         tr.base_position[:, 2],
@@ -133,11 +136,12 @@ def mujoco_drop(
         vehicle, ul.Flat(), ph, dt=dt, targets=adaptation.motor_targets(vehicle)
     )
     # the footpad's normal effective mass at rest, from uavland's Delassus matrix
-    K.kinematics(q0, np.zeros(vehicle.nv), sim_paper._ints, sim_paper._reals, sim_paper._work)
-    sim_paper.refresh_effective_masses(q0)
-    g_n = float(sim_paper._ginv[2, 2])
+    engine = sim_paper.engine_arrays()
+    kernel.kinematics(q0, np.zeros(vehicle.nv), *engine.arrays)
+    sim_paper.refresh_effective_masses(q0, engine=engine)
+    g_n = float(engine.contact_inverse_mass[2, 2])
     if gripped:  # the normal inverse mass with every footpad's tangential motion held
-        w = np.asarray(sim_paper._ginv)
+        w = np.asarray(engine.contact_inverse_mass)
         normal = [3 * c + 2 for c in range(vehicle.n_footpads)]
         tangent = [k for k in range(w.shape[0]) if k not in normal]
         w_nt = w[np.ix_(normal, tangent)]
