@@ -78,6 +78,7 @@ from uavland.gear import adapt, rest_on_terrain
 from uavland.physics import Physics
 from uavland.simulation import (
     DEFAULT_DT,
+    Settling,
     Simulation,
     State,
     check_run_size,
@@ -476,10 +477,8 @@ class _Watch:
         self.certify = certify
         self.certified_at: float | None = None
         self.margin_j: float | None = None
-        self.settle_speed = settle_speed
-        self.settle_time = settle_time
+        self.calm = Settling(settle_speed, settle_time)
         self.deadline = deadline
-        self.calm_since: float | None = None
         self.reason = "duration"
         self.d_min = math.inf
         self.overturn_time: float | None = None
@@ -537,14 +536,9 @@ class _Watch:
         if self.certify and self.checks % CERTIFICATE_EVERY == 0 and self.certified(t, q, v, d):
             self.reason = "certified"
             return True
-        if self.settle_speed > 0.0 and float(np.max(np.abs(v))) < self.settle_speed:
-            if self.calm_since is None:
-                self.calm_since = t
-            elif t - self.calm_since >= self.settle_time - 1e-12:
-                self.reason = "settled"
-                return True
-        else:
-            self.calm_since = None
+        if self.calm.settled(t, v):
+            self.reason = "settled"
+            return True
         return False
 
 

@@ -261,6 +261,43 @@ RATE_TOLERANCE = 1e-9
 DEFAULT_RATE_HZ = 1000.0
 
 
+#: Round-off allowed on a settling time [s]: t is a sum of steps, so a calm spell of exactly
+#: ``settle_time`` may measure a few ulps short.
+SETTLE_ROUNDOFF_S = 1e-12
+
+
+class Settling:
+    """The one settling rule: every generalized velocity below ``speed`` for ``duration``.
+
+    :meth:`Simulation.run`'s ``settle`` stop and the landing classifier's
+    (:class:`uavland.landing.LandingSpec`'s ``settle_speed``) both ask it.
+
+    Args:
+        speed: The threshold [m/s or rad/s]; 0 never settles.
+        duration: How long every velocity must stay below it [s].
+    """
+
+    __slots__ = ("calm_since", "duration", "speed")
+
+    def __init__(self, speed: float, duration: float) -> None:
+        self.speed = float(speed)
+        self.duration = float(duration)
+        self.calm_since: float | None = None
+
+    def reset(self) -> None:
+        """Forget the calm spell (a new run)."""
+        self.calm_since = None
+
+    def settled(self, t: float, v: NDArray[np.float64]) -> bool:
+        """Whether the vehicle has settled at time t [s] with velocity v (called in order)."""
+        if self.speed > 0.0 and float(np.max(np.abs(v))) < self.speed:
+            if self.calm_since is None:
+                self.calm_since = t
+            return t - self.calm_since >= self.duration - SETTLE_ROUNDOFF_S
+        self.calm_since = None
+        return False
+
+
 def steps_per_period(name: str, rate: float | None, dt: float) -> int:
     """Steps between two samples of a rate that the step ``dt`` must divide exactly.
 
@@ -1195,7 +1232,7 @@ class Simulation:
         stepping = 0.0  # time in the compiled step and the effective-mass refresh [s]
         n_logged = 0
         reason = "duration"
-        calm_since: float | None = None
+        calm = Settling(settle_speed, settle_time) if settle else None
         wall = time.perf_counter()
         k = 0
         next_log = 0
@@ -1237,14 +1274,9 @@ class Simulation:
                 if stops and self._any_stop(stops, t, q, v):
                     reason = "stop condition"
                     break
-                if settle:
-                    if float(np.max(np.abs(v))) < settle_speed:
-                        calm_since = t if calm_since is None else calm_since
-                        if t - calm_since >= settle_time:
-                            reason = "settled"
-                            break
-                    else:
-                        calm_since = None
+                if calm is not None and calm.settled(t, v):
+                    reason = "settled"
+                    break
             if k >= next_refresh:
                 if energy[Energy.MAX_DEPTH] > -CONTACT_PROXIMITY_M and (
                     refreshed_at is None or _moved(q, refreshed_at)
