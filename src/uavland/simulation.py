@@ -72,6 +72,7 @@ from uavland.layout import (
     Param,
 )
 from uavland.physics import Physics
+from uavland.state import State
 from uavland.terrain import (
     Compound,
     Flat,
@@ -130,38 +131,6 @@ class ServoCommand:
 Controller = Callable[
     [float, NDArray[np.float64], NDArray[np.float64]], "ServoCommand | ArrayLike | None"
 ]
-
-
-@dataclass(frozen=True, slots=True)
-class State:
-    """A simulation state.
-
-    Attributes:
-        t: Time [s].
-        q: Configuration (Pinocchio's: base position, base quaternion x y z w, joints).
-        v: Velocity (Pinocchio's: base linear and angular velocity in the base frame, joints).
-        contact: The footpads' contact state, (n_footpads, 8): friction mode (-1 no contact, 0
-            sticking, 1 sliding), the anchor of the pad's tangential spring (world, 3), the
-            slider's velocity (3) [m/s] and the contact's age [s], see
-            :mod:`uavland.contact_step`; None for a state without contact (its footpads must
-            start clear of the terrain).
-
-    The arrays are read-only copies of those given (floats).
-    """
-
-    t: float
-    q: NDArray[np.float64]
-    v: NDArray[np.float64]
-    contact: NDArray[np.float64] | None = None
-
-    def __post_init__(self) -> None:
-        """Hold read-only float copies of the arrays (a state never changes once made)."""
-        for name in ("q", "v", "contact"):
-            value = getattr(self, name)
-            if value is not None:
-                array = np.array(value, dtype=float)
-                array.flags.writeable = False
-                object.__setattr__(self, name, array)
 
 
 def _joint_code(joint: pin.JointModel) -> tuple[int, NDArray[np.float64]]:

@@ -33,9 +33,10 @@ from numpy.typing import NDArray
 
 from uavland.errors import ParameterError
 from uavland.layout import LAYOUT_VERSION, AbsorberOut, ContactOut, Energy
+from uavland.state import State
 
 if TYPE_CHECKING:
-    from uavland.simulation import Simulation, State
+    from uavland.simulation import Simulation
 
 _ARRAYS = (
     "time",
@@ -291,8 +292,6 @@ class Trajectory:
         Raises:
             ParameterError: The file holds no friction state (saved by an older version).
         """
-        from uavland.simulation import State
-
         n = len(self)
         if not -n <= index < n:
             raise ParameterError("index", f"must be in [{-n}, {n}), got {index}")

@@ -23,11 +23,8 @@ ROOT = Path(uavland.__file__).resolve().parent
 #: Cycles known and accepted for now, each as the sorted tuple of its modules, with the reason
 #: and who owns the files. Keep this empty where possible; a cycle not listed fails the test.
 ALLOWED_CYCLES: dict[tuple[str, ...], str] = {
-    # Engine files, owned by the engine's maintainer (issue 13, worktree wt_c): trajectory.py
-    # imports simulation.State inside Trajectory.state (a sample as a state to continue
-    # from), and simulation.py imports Trajectory. To remove it: State (and what it needs)
-    # in a module below both, then take this entry off.
-    ("uavland.simulation", "uavland.trajectory"): "trajectory.py Trajectory.state -> State",
+    # None today. An entry is a sorted tuple of the cycle's modules -> why it is allowed; the
+    # last one (simulation <-> trajectory, through State) went with State into uavland.state.
 }
 
 
