@@ -36,7 +36,7 @@ from uavland.errors import (
 from uavland.landing import CERTIFICATE_MARGIN, tipping_barrier, touchdown_state
 from uavland.physics import Physics
 from uavland.simulation import ServoCommand, Simulation, State, steps_per_period
-from uavland.stability import stability_distance_fast
+from uavland.stability import is_overturned, stability_distance_fast
 from uavland.terrain import Flat, Slope, Step, Terrain
 from uavland.vehicle.model import Vehicle
 
@@ -434,7 +434,7 @@ class LandingEnv(gym.Env[Observation, Action]):
         self._distance_min = min(self._distance_min, self._distance)
         reward = -w.peak_load * (self._peak - peak_before) / self.weight_n
         reward -= w.stability_loss * (distance_before - self._distance_min) / self._distance0
-        if self._distance < 0.0:
+        if is_overturned(self._distance):
             outcome = "overturned"
             reward -= w.overturn_penalty
         elif self._state.t >= SETTLE_CHECK_AFTER_S and self._certified(self._state):

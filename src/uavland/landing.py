@@ -85,7 +85,7 @@ from uavland.simulation import (
     log_sample_bytes,
     steps_per_period,
 )
-from uavland.stability import stability_distance_fast
+from uavland.stability import is_overturned, stability_distance_fast
 from uavland.terrain import Flat, Slope, Terrain
 from uavland.vehicle.model import Vehicle
 from uavland.vehicle.params import GEARS, N_LEGS, GearName, VehicleParams, check_gear
@@ -355,8 +355,8 @@ class OverturnProbe:
 
     @staticmethod
     def is_overturned(distance: float) -> bool:
-        """Whether a stability distance [m] says overturned: the paper's d_min < 0."""
-        return distance < 0.0
+        """Whether a distance [m] says overturned (:func:`uavland.stability.is_overturned`)."""
+        return is_overturned(distance)
 
     def overturned(self, q: NDArray[np.float64]) -> bool:
         """Whether the vehicle has overturned at ``q``."""

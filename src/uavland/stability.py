@@ -176,6 +176,15 @@ class StabilityHistory:
     overturn_time: float | None
 
 
+def is_overturned(d_min: float) -> bool:
+    """The paper's overturn criterion (section 4.1): the stability distance d_min [m] < 0.
+
+    The one test: :func:`stability_history`, :class:`uavland.landing.OverturnProbe` (the
+    classifier's and the scenarios' stop) and the figures ask it.
+    """
+    return bool(d_min < 0.0)
+
+
 def stability_history(
     time: ArrayLike,
     footpad_positions: ArrayLike,
@@ -209,7 +218,7 @@ def stability_history(
             d[i] = stability_distance(pts, c[i, :2])
         except ParameterError:
             d[i] = -np.inf
-    below = np.flatnonzero(d < 0.0)
+    below = np.flatnonzero([is_overturned(float(x)) for x in d])
     d.setflags(write=False)
     return StabilityHistory(
         time=t,
