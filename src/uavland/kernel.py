@@ -70,6 +70,7 @@ from uavland.layout import (
     Header,
     Param,
 )
+from uavland.stability import stability_distance_fast
 
 # Joint types understood by the kernel.
 J_UNIVERSE, J_FREEFLYER, J_REVOLUTE, J_PRISMATIC = 0, 1, 2, 3
@@ -476,6 +477,144 @@ def kinematics(
         pvel[3 * i] = vel[3 * j] + cx
         pvel[3 * i + 1] = vel[3 * j + 1] + cy
         pvel[3 * i + 2] = vel[3 * j + 2] + cz
+
+
+@nb.njit(cache=True, error_model="numpy")
+def moved(q: NDArray[np.float64], reference: NDArray[np.float64], tolerance: float) -> bool:
+    """Whether a joint, or the base's orientation, turned more than ``tolerance`` [rad].
+
+    Joints: max |q_j - ref_j| over the coordinates after the free flyer's seven; the base:
+    the angle 2 acos |<quat, quat_ref>| between the two quaternions.
+    """
+    for i in range(7, q.size):
+        if abs(q[i] - reference[i]) > tolerance:
+            return True
+    dot = abs(q[3] * reference[3] + q[4] * reference[4] + q[5] * reference[5] + q[6] * reference[6])
+    return 2.0 * math.acos(min(1.0, dot)) > tolerance
+
+
+@nb.njit(cache=True, error_model="numpy")
+def gather(
+    packed: NDArray[np.float64],
+    work: NDArray[np.float64],
+    reals: NDArray[np.float64],
+    from_packed: NDArray[np.int64],
+    from_work: NDArray[np.int64],
+    from_reals: NDArray[np.int64],
+    out: NDArray[np.float64],
+) -> None:
+    """One logged sample: ``out`` = packed[from_packed], work[from_work], reals[from_reals].
+
+    :meth:`uavland.simulation.Simulation.run` logs a sample with this one call instead of ten
+    array copies (the indices say where each logged table lives).
+    """
+    k = 0
+    for i in from_packed:
+        out[k] = packed[i]
+        k += 1
+    for i in from_work:
+        out[k] = work[i]
+        k += 1
+    for i in from_reals:
+        out[k] = reals[i]
+        k += 1
+
+
+@nb.njit(cache=True, error_model="numpy")
+def log_sample(
+    packed: NDArray[np.float64],
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    from_packed: NDArray[np.int64],
+    from_work: NDArray[np.int64],
+    from_reals: NDArray[np.int64],
+    out: NDArray[np.float64],
+    watch: bool,
+) -> float:
+    """Log a sample (:func:`gather`); with ``watch``, return its stability distance [m].
+
+    The distance is the one :func:`stability_at` gives at the run's state, from the placements
+    the step has just computed there (``work`` holds the kinematics of the logged q, v), so
+    without a second forward kinematics. NaN when not asked.
+    """
+    gather(packed, work, reals, from_packed, from_work, from_reals, out)
+    if not watch:
+        return math.nan
+    nc = ints[Header.N_CONTACTS]
+    npt = ints[Header.N_POINTS]
+    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
+    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
+    xy = np.empty((nc, 2))
+    for c in range(nc):
+        xy[c, 0] = ppos[3 * cpt[c]]
+        xy[c, 1] = ppos[3 * cpt[c] + 1]
+    cx, cy, _ = center_of_mass(ints, reals, work)
+    return stability_distance_fast(xy, cx, cy)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def center_of_mass(
+    ints: NDArray[np.int64], reals: NDArray[np.float64], work: NDArray[np.float64]
+) -> tuple[float, float, float]:
+    """The centre of mass [m] (world frame) of the joint placements in ``work``.
+
+    sum_j m_j (p_j + R_j c_j) / sum_j m_j over the bodies, as Pinocchio's ``centerOfMass``
+    (tests/unit/test_kernel.py checks the two agree to round-off).
+    """
+    nj = ints[Header.N_JOINTS]
+    inertia = reals[ints[Header.R_INERTIA] : ints[Header.R_INERTIA] + 13 * nj]
+    rot = work[ints[Header.W_JOINT_ROT] : ints[Header.W_JOINT_ROT] + 9 * nj]
+    pos = work[ints[Header.W_JOINT_POS] : ints[Header.W_JOINT_POS] + 3 * nj]
+    total = 0.0
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    for j in range(1, nj):
+        m = inertia[13 * j]
+        lx, ly, lz = inertia[13 * j + 1], inertia[13 * j + 2], inertia[13 * j + 3]
+        r9 = 9 * j
+        r3 = 3 * j
+        sx += m * (pos[r3] + rot[r9] * lx + rot[r9 + 1] * ly + rot[r9 + 2] * lz)
+        sy += m * (pos[r3 + 1] + rot[r9 + 3] * lx + rot[r9 + 4] * ly + rot[r9 + 5] * lz)
+        sz += m * (pos[r3 + 2] + rot[r9 + 6] * lx + rot[r9 + 7] * ly + rot[r9 + 8] * lz)
+        total += m
+    return sx / total, sy / total, sz / total
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stability_at(
+    q: NDArray[np.float64],
+    v: NDArray[np.float64],
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    feet: NDArray[np.float64],
+    com: NDArray[np.float64],
+) -> float:
+    """The stability distance d_min [m] (paper eq. 5) at (q, v), compiled.
+
+    The kinematics at q (into ``work``: give it a scratch copy, not a running simulation's),
+    the footpads' world positions (into ``feet``, (nc, 3)) and the centre of mass (into
+    ``com``), then :func:`uavland.stability.stability_distance_fast` of the footpads' xy.
+    """
+    kinematics(q, v, ints, reals, work)
+    nc = ints[Header.N_CONTACTS]
+    npt = ints[Header.N_POINTS]
+    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
+    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
+    xy = np.empty((nc, 2))
+    for c in range(nc):
+        i = cpt[c]
+        for a in range(3):
+            feet[c, a] = ppos[3 * i + a]
+        xy[c, 0] = feet[c, 0]
+        xy[c, 1] = feet[c, 1]
+    cx, cy, cz = center_of_mass(ints, reals, work)
+    com[0] = cx
+    com[1] = cy
+    com[2] = cz
+    return stability_distance_fast(xy, cx, cy)
 
 
 @nb.njit(cache=True, error_model="numpy")

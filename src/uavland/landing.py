@@ -57,7 +57,6 @@ import functools
 import math
 import time
 import warnings
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -65,6 +64,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from uavland import kernel
 from uavland.constants import STANDARD_GRAVITY
 from uavland.contact_step import MODE_STICK
 from uavland.errors import (
@@ -85,7 +85,7 @@ from uavland.simulation import (
     log_sample_bytes,
     steps_per_period,
 )
-from uavland.stability import is_overturned, stability_distance_fast
+from uavland.stability import is_overturned
 from uavland.terrain import Flat, Slope, Terrain
 from uavland.vehicle.model import Vehicle
 from uavland.vehicle.params import GEARS, N_LEGS, GearName, VehicleParams, check_gear
@@ -325,32 +325,39 @@ class OverturnProbe:
     use it. Called as a stop condition ``probe(t, q, v)``, it is True once the vehicle has
     overturned (:meth:`overturned`).
 
+    The distance is computed compiled (:func:`uavland.kernel.stability_at`: the engine's
+    kinematics on a scratch copy of the simulation's arrays, its centre of mass, the stability
+    distance), about 2 us where Pinocchio's calls from Python took 6; it equals the distance
+    from Pinocchio's placements to round-off (tests/unit/test_kernel.py).
+
     Args:
-        model: The Pinocchio model.
-        footpads: Names of the footpad frames.
+        sim: The simulation whose vehicle it watches.
     """
 
-    def __init__(self, model: Any, footpads: Sequence[str]) -> None:
-        self.model = model
-        self.data = model.createData()
-        self.frames = [model.getFrameId(name) for name in footpads]
+    def __init__(self, sim: Simulation) -> None:
+        self.model = sim.model
+        self.data = sim.model.createData()
+        self._engine = sim.engine_arrays()
+        self._zero_v = np.zeros(sim.model.nv)
         #: Footpad positions of the last :meth:`distance`, world frame [m].
-        self.feet = np.empty((len(self.frames), 3))
+        self.feet = np.empty((sim.n_contacts, 3))
         #: Centre of mass of the last :meth:`distance`, world frame [m].
         self.com = np.zeros(3)
 
     @classmethod
     def of(cls, sim: Simulation) -> OverturnProbe:
         """The probe of a simulation's vehicle."""
-        return cls(sim.model, [f.name for f in sim.vehicle.footpads])
+        return cls(sim)
 
     def distance(self, q: NDArray[np.float64]) -> float:
-        """The stability distance d_min at the configuration ``q`` [m] (negative: overturned)."""
-        self.com[:] = pin.centerOfMass(self.model, self.data, q, False)  # places the joints
-        for i, f in enumerate(self.frames):
-            self.feet[i] = pin.updateFramePlacement(self.model, self.data, f).translation
+        """The stability distance d_min at the configuration ``q`` [m] (negative: overturned).
+
+        ``q`` is a configuration of the simulation's model (as the run hands it to a stop).
+        """
         return float(
-            stability_distance_fast(self.feet[:, :2], float(self.com[0]), float(self.com[1]))
+            kernel.stability_at(
+                np.asarray(q, dtype=float), self._zero_v, *self._engine.arrays, self.feet, self.com
+            )
         )
 
     @staticmethod
@@ -451,7 +458,11 @@ def terrain_for(slope_deg: float) -> Terrain:
 
 
 class _Watch:
-    """The stop condition: overturn, settling and the wall-clock budget, checked per sample."""
+    """The stop condition: the certificate, settling and the wall-clock budget.
+
+    The overturn the run checks itself (:meth:`Simulation.run`'s ``stop_on_overturn``, at every
+    logged sample); this is asked every :attr:`every` samples.
+    """
 
     def __init__(
         self,
@@ -478,6 +489,9 @@ class _Watch:
         self.certified_at: float | None = None
         self.margin_j: float | None = None
         self.calm = Settling(settle_speed, settle_time)
+        #: Samples between two questions: every one while a settling rule runs, else the
+        #: certificate's period.
+        self.every = 1 if settle_speed > 0.0 else CERTIFICATE_EVERY
         self.deadline = deadline
         self.reason = "duration"
         self.d_min = math.inf
@@ -524,16 +538,16 @@ class _Watch:
             self.check_time_s += time.perf_counter() - start
 
     def _check(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64]) -> bool:
-        self.checks += 1
+        # The run asks every `every`-th sample (the overturn it checks itself, compiled, at
+        # every sample: Simulation.run(stop_on_overturn=True)); `checks` counts the samples.
+        self.checks += self.every
         if self.deadline is not None and time.perf_counter() > self.deadline:
             raise TaskTimeout(f"the simulation ran past its wall-clock budget at t = {t:.4g} s")
-        d = self.distance(q)
-        self.d_min = min(self.d_min, d)
-        if OverturnProbe.is_overturned(d):
-            self.reason = OVERTURNED
-            self.overturn_time = t
-            return True
-        if self.certify and self.checks % CERTIFICATE_EVERY == 0 and self.certified(t, q, v, d):
+        if (
+            self.certify
+            and self.checks % CERTIFICATE_EVERY == 0
+            and self.certified(t, q, v, self.distance(q))
+        ):
             self.reason = "certified"
             return True
         if self.calm.settled(t, v):
@@ -717,7 +731,14 @@ def _land(
         sim, watch, state = _landing_setup(build_vehicle(), build_physics(), slope_deg, vz, vy, dt)
         watch.reset(settle_speed, settle_time, deadline, certify)
         set_up = time.perf_counter()
-        traj = sim.run(state, duration, log_rate=CHECK_RATE_HZ, stop=watch)
+        traj = sim.run(
+            state,
+            duration,
+            log_rate=CHECK_RATE_HZ,
+            stop=watch,
+            stop_on_overturn=True,
+            stop_every=watch.every,
+        )
         ran = time.perf_counter()
     except AdaptationError as exc:
         metrics["message"] = str(exc)
@@ -728,12 +749,11 @@ def _land(
     except TaskTimeout as exc:
         metrics["message"] = str(exc)
         return TIMEOUT, metrics
-    if watch.reason == "duration":
-        # The engine logs the last sample without asking the stop condition: check it here.
-        watch.d_min = min(watch.d_min, watch.distance(np.asarray(sim.to_model_q(traj.q[-1]))))
-        if OverturnProbe.is_overturned(watch.d_min):
-            watch.reason = OVERTURNED
-            watch.overturn_time = float(traj.time[-1])
+    # The overturn check ran at every logged sample, the last one too.
+    watch.d_min = float(traj.meta["min_stability_distance_m"])
+    if traj.meta["stop_reason"] == "overturned":
+        watch.reason = OVERTURNED
+        watch.overturn_time = traj.meta["overturn_time_s"]
     outcome = OVERTURNED if watch.reason == OVERTURNED else STABLE
     metrics.update(_trajectory_metrics(traj, vz))
     # Where the landing's wall time went (benchmarks/bench_boundary.py's profile) [s]: the

@@ -27,6 +27,7 @@ warns with :class:`~uavland.errors.StableStepWarning`.
 
 from __future__ import annotations
 
+import json
 import math
 import numbers
 import os
@@ -72,6 +73,7 @@ from uavland.layout import (
     Param,
 )
 from uavland.physics import Physics
+from uavland.stability import is_overturned
 from uavland.state import State
 from uavland.terrain import (
     Compound,
@@ -293,15 +295,6 @@ def steps_per_period(name: str, rate: float | None, dt: float) -> int:
             f"the nearest exact rates are {' and '.join(f'{r:.6g} Hz' for r in options)}",
         )
     return n
-
-
-def _moved(q: NDArray[np.float64], reference: NDArray[np.float64]) -> bool:
-    """Whether the orientation or a joint moved by more than the refresh tolerance."""
-    if q.size > 7 and float(np.max(np.abs(q[7:] - reference[7:]))) > REFRESH_ANGLE_TOLERANCE_RAD:
-        return True
-    dot = abs(float(np.dot(q[3:7], reference[3:7])))
-    # rotation angle between the two quaternions: 2 acos(|<q1, q2>|)
-    return 2.0 * math.acos(min(1.0, dot)) > REFRESH_ANGLE_TOLERANCE_RAD
 
 
 class _Packer:
@@ -854,6 +847,8 @@ class Simulation:
         ]
         self._stau = w[hi[Header.W_SERVO_TORQUE] : hi[Header.W_SERVO_TORQUE] + ns]
         self._default_starget = self._starget.copy()
+        self._log_layout = self._log_row_layout()
+        self._static_meta_json: str | None = None
         self._jac = np.zeros((nc, 3, model.nv))
         self._cstate = w[
             hi[Header.W_FRICTION_STATE] : hi[Header.W_FRICTION_STATE] + FRICTION_STATE_WIDTH * nc
@@ -869,6 +864,91 @@ class Simulation:
     def servo_targets(self) -> NDArray[np.float64]:
         """The servos' targets at the start of every run [rad] (order :attr:`servo_joint_names`)."""
         return np.array(self._default_starget)
+
+    def static_meta(self) -> dict[str, Any]:
+        """What every trajectory of this simulation says of its setup (a fresh copy each call).
+
+        The vehicle, its gear, the terrain, the joints and the footpads, the targets: JSON
+        values, built once (a run's trajectory took 150 us to build them from the model).
+        """
+        if self._static_meta_json is None:
+            meta = {
+                "vehicle": self.vehicle.name,
+                "gear": self.vehicle.gear,
+                "terrain": self.terrain.describe(),
+                "terrain_spec": self.terrain.spec,
+                "total_mass_kg": self.vehicle.total_mass,
+                "footpads": [f.name for f in self.vehicle.footpads],
+                "joint_names": list(self.model.names[2:]),
+                # every joint of the logged q and v (the root's too): name, Pinocchio type, nq, nv
+                "joints": [
+                    [
+                        str(self.model.names[j]),
+                        self.model.joints[j].shortname(),
+                        self.model.joints[j].nq,
+                        self.model.joints[j].nv,
+                    ]
+                    for j in range(1, self.model.njoints)
+                ],
+                "footpad_legs": [int(f.leg) for f in self.vehicle.footpads],
+                "absorber_legs": [int(a.leg) for a in self.vehicle.absorbers],
+                "servo_joints": list(self.servo_joint_names),
+                "nq": int(self.model.nq),
+                "nv": int(self.model.nv),
+                "locked": bool(self.locked),
+                # enough to rebuild the model for a replay: the full vehicle's joint targets (the
+                # locked joints' angles) and its parameters when it is the paper's
+                "joint_targets": [float(x) for x in self.targets[7:]],
+                "vehicle_params": (
+                    None if self.vehicle.params is None else self.vehicle.params.to_dict()
+                ),
+            }
+            self._static_meta_json = json.dumps(meta)
+        result: dict[str, Any] = json.loads(self._static_meta_json)
+        return result
+
+    def _log_row_layout(self) -> tuple[tuple[NDArray[np.int64], ...], dict[str, Any]]:
+        """Where a logged sample's tables live, for :func:`uavland.kernel.gather`.
+
+        Returns the index arrays into the packed state (q, v), the work array and the reals,
+        and each table's (first column, shape of one sample) in the gathered row.
+        """
+        hi = self._ints
+        nq, nv = self.model.nq, self.model.nv
+        nc, na, ns = self.n_contacts, self.n_absorbers, len(self.servo_idx)
+
+        def run(slot: int, size: int) -> NDArray[np.int64]:
+            return np.arange(hi[slot], hi[slot] + size, dtype=np.int64)
+
+        points = hi[Header.W_POINT_POS] + 3 * self._contact_points
+        from_work = [
+            ("contact", run(Header.W_CONTACT_OUT, CONTACT_OUT_WIDTH * nc), (nc, CONTACT_OUT_WIDTH)),
+            (
+                "absorber",
+                run(Header.W_ABSORBER_OUT, ABSORBER_OUT_WIDTH * na),
+                (na, ABSORBER_OUT_WIDTH),
+            ),
+            ("energy", run(Header.W_ENERGY, ENERGY_WIDTH), (ENERGY_WIDTH,)),
+            ("footpad_positions", (points[:, None] + np.arange(3)).ravel(), (nc, 3)),
+            (
+                "contact_state",
+                run(Header.W_FRICTION_STATE, FRICTION_STATE_WIDTH * nc),
+                (nc, FRICTION_STATE_WIDTH),
+            ),
+            ("servo_torque", run(Header.W_SERVO_TORQUE, ns), (ns,)),
+        ]
+        columns: dict[str, Any] = {"q": (0, (nq,)), "v": (nq, (nv,))}
+        first = nq + nv
+        for name, index, shape in from_work:
+            columns[name] = (first, shape)
+            first += index.size
+        columns["servo_target"] = (first, (ns,))
+        indices = (
+            np.arange(nq + nv, dtype=np.int64),
+            np.concatenate([index for _, index, _ in from_work]).astype(np.int64),
+            run(Header.R_SERVO_TARGET, ns),
+        )
+        return indices, {"columns": columns, "width": first + ns}
 
     def to_model_q(self, q_full: ArrayLike) -> NDArray[np.float64]:
         """A configuration of the vehicle's full model as one of this simulation's model."""
@@ -1057,6 +1137,8 @@ class Simulation:
         settle_time: float = 0.1,
         controller: Controller | None = None,
         control_rate: float | None = None,
+        stop_on_overturn: bool = False,
+        stop_every: int = 1,
     ) -> Trajectory:
         """Run from a state for a duration; return the logged trajectory.
 
@@ -1086,6 +1168,15 @@ class Simulation:
                 method gets this simulation at the start of every run.
             control_rate: Calls per second [Hz], exact as ``log_rate`` (default 1 kHz or the
                 nearest exact rate below it).
+            stop_on_overturn: Stop at the first logged sample whose stability distance (paper
+                eq. 5, :func:`uavland.stability.is_overturned`) is negative, checked compiled
+                at every sample from the placements the step computed (about 0.3 us a sample;
+                a stop condition of Python costs several). The trajectory's meta then holds
+                ``min_stability_distance_m`` (over the logged samples) and
+                ``overturn_time_s`` (None if it did not overturn); the stop reason is
+                ``"overturned"``. Needs three footpads or more.
+            stop_every: Ask ``stop`` at every n-th logged sample only (the n-th first), for a
+                stop whose question is slower than the step (1: every sample).
 
         Raises:
             InitialPenetrationError: A footpad starts inside the terrain.
@@ -1147,20 +1238,21 @@ class Simulation:
         )
         n_log = n_steps // log_every + 2
         log_t = np.empty(n_log)
-        log_q = np.empty((n_log, self.model.nq))
-        log_v = np.empty((n_log, self.model.nv))
-        log_c = np.empty((n_log, nc, CONTACT_OUT_WIDTH))
-        log_a = np.empty((n_log, na, ABSORBER_OUT_WIDTH))
-        log_e = np.empty((n_log, ENERGY_WIDTH))
-        log_p = np.empty((n_log, nc, 3))
-        log_cs = np.empty((n_log, nc, FRICTION_STATE_WIDTH))
-        log_st = np.empty((n_log, ns))
-        log_sg = np.empty((n_log, ns))
+        (from_packed, from_work, from_reals), row_layout = self._log_layout
+        log_rows = np.empty((n_log, row_layout["width"]))
         if controller is not None and ns == 0:
             raise ParameterError(
                 "controller",
                 "this simulation has no servos to command (locked motors, or a vehicle without "
                 "legs)",
+            )
+        if isinstance(stop_every, bool) or not isinstance(stop_every, numbers.Integral):
+            raise ParameterError("stop_every", f"must be an integer >= 1, got {stop_every!r}")
+        if stop_every < 1:
+            raise ParameterError("stop_every", f"must be an integer >= 1, got {stop_every!r}")
+        if stop_on_overturn and nc < 3:
+            raise ParameterError(
+                "stop_on_overturn", f"needs a support polygon, three footpads or more, got {nc}"
             )
         refresh_every = max(1, int(round(EFFECTIVE_MASS_REFRESH_S / dt)))
         reset = getattr(controller, "reset", None)
@@ -1202,6 +1294,11 @@ class Simulation:
         n_logged = 0
         reason = "duration"
         calm = Settling(settle_speed, settle_time) if settle else None
+        d_min = math.inf
+        overturn_time: float | None = None
+        # the loop's constants as plain ints and floats (an IntEnum index costs 0.1 us)
+        max_depth, status_slot = int(Energy.MAX_DEPTH), int(Energy.STATUS)
+        refresh_tolerance = REFRESH_ANGLE_TOLERANCE_RAD
         wall = time.perf_counter()
         k = 0
         next_log = 0
@@ -1213,22 +1310,22 @@ class Simulation:
             if k == next_log:
                 t = t0 + k * dt
                 log_t[n_logged] = t
-                log_q[n_logged] = q
-                log_v[n_logged] = v
-                log_c[n_logged] = cout
-                log_a[n_logged] = self._aout
-                log_e[n_logged] = energy
-                log_p[n_logged] = self._ptpos[self._contact_points]
-                log_cs[n_logged] = self._cstate
-                log_st[n_logged] = self._stau
-                log_sg[n_logged] = self._starget
+                distance = kernel.log_sample(
+                    packed,
+                    ints,
+                    reals,
+                    work,
+                    from_packed,
+                    from_work,
+                    from_reals,
+                    log_rows[n_logged],
+                    stop_on_overturn,
+                )
                 n_logged += 1
                 next_log = min(k + log_every, n_steps)
                 # the kernel's largest depth first: one float, the footpads only past the least
                 # radius
-                if energy[Energy.MAX_DEPTH] > min_radius and np.any(
-                    cout[:, ContactOut.DEPTH] > radius
-                ):
+                if energy[max_depth] > min_radius and np.any(cout[:, ContactOut.DEPTH] > radius):
                     worst_pad = int(np.argmax(cout[:, ContactOut.DEPTH] - radius))
                     raise ContactError(
                         f"footpad {self.vehicle.footpads[worst_pad].name} tunnelled "
@@ -1238,17 +1335,23 @@ class Simulation:
                         time=float(t),
                         step=int(k),
                     )
+                if stop_on_overturn:
+                    d_min = min(d_min, distance)
+                    if is_overturned(distance):
+                        overturn_time = t
+                        reason = "overturned"
+                        break
                 if k == n_steps:
                     break
-                if stops and self._any_stop(stops, t, q, v):
+                if stops and n_logged % stop_every == 0 and self._any_stop(stops, t, q, v):
                     reason = "stop condition"
                     break
                 if calm is not None and calm.settled(t, v):
                     reason = "settled"
                     break
             if k >= next_refresh:
-                if energy[Energy.MAX_DEPTH] > -CONTACT_PROXIMITY_M and (
-                    refreshed_at is None or _moved(q, refreshed_at)
+                if energy[max_depth] > -CONTACT_PROXIMITY_M and (
+                    refreshed_at is None or kernel.moved(q, refreshed_at, refresh_tolerance)
                 ):
                     started = time.perf_counter()
                     self.refresh_effective_masses(q)
@@ -1264,7 +1367,7 @@ class Simulation:
             started = time.perf_counter()
             if compiled:
                 failed = compiled_advance(packed, a, ints, reals, work, block)
-                status = int(energy[Energy.STATUS]) if failed else kernel.STATUS_OK
+                status = int(energy[status_slot]) if failed else kernel.STATUS_OK
                 k += failed if failed else block
             else:
                 for _ in range(block):
@@ -1279,18 +1382,16 @@ class Simulation:
         peaks = self._peak.copy()
         peaks[:, [1, 3, 5]] += t0
         touch = np.where(self._touch >= 0.0, self._touch + t0, np.nan)
+        tables = {
+            name: np.ascontiguousarray(
+                log_rows[s, first : first + math.prod(shape)].reshape(n_logged, *shape)
+            )
+            for name, (first, shape) in row_layout["columns"].items()
+        }
         trajectory = Trajectory.from_simulation(
             self,
             time=log_t[s].copy(),
-            q=log_q[s].copy(),
-            v=log_v[s].copy(),
-            contact=log_c[s].copy(),
-            absorber=log_a[s].copy(),
-            energy=log_e[s].copy(),
-            footpad_positions=log_p[s].copy(),
-            contact_state=log_cs[s].copy(),
-            servo_torque=log_st[s].copy(),
-            servo_target=log_sg[s].copy(),
+            **tables,
             contact_peaks=peaks,
             touchdown_time=touch,
             steps=k,
@@ -1298,6 +1399,11 @@ class Simulation:
             stepping_time=stepping,
             stop_reason=reason,
             log_rate=1.0 / (log_every * dt),
+            **(
+                {"min_stability_distance": d_min, "overturn_time": overturn_time}
+                if stop_on_overturn
+                else {}
+            ),
         )
         return self._note_terrain_sampling(trajectory)
 
@@ -1434,7 +1540,10 @@ class Simulation:
     ) -> bool:
         """Ask the stop conditions, handing them read-only copies of the state."""
         qc, vc = cls._read_only(q, v)
-        return any(f(t, qc, vc) for f in stops)
+        for f in stops:
+            if f(t, qc, vc):
+                return True
+        return False
 
     def _command(self, command: ServoCommand | ArrayLike | None, t: float) -> None:
         """Apply a controller's command to the servo tables (validated)."""

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import csv
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -52,15 +53,70 @@ _ARRAYS = (
 )
 
 
-def _jsonable(data: dict[str, Any]) -> dict[str, Any]:
-    """Tuples as lists, for JSON metadata."""
-    return {k: list(v) if isinstance(v, tuple) else v for k, v in data.items()}
-
-
 def _ro(array: NDArray[Any]) -> NDArray[Any]:
     array = np.asarray(array)
     array.setflags(write=False)
     return array
+
+
+#: The arrays a trajectory derives from q and v (Pinocchio, one sample at a time), on first use.
+_DERIVED = ("kinetic_energy", "potential_energy", "com")
+
+
+class _Arrays(dict[str, NDArray[Any]]):
+    """A trajectory's arrays, the derived ones computed when first asked for.
+
+    A landing of the sweep reads its contacts and its roll, never its energies: deriving them
+    at every sample cost it a fifth of its time beside the stepping.
+    """
+
+    def __init__(
+        self,
+        arrays: dict[str, NDArray[Any]],
+        derive: Callable[[], dict[str, NDArray[Any]]] | None = None,
+    ) -> None:
+        super().__init__(arrays)
+        self._derive = derive
+
+    def __missing__(self, key: str) -> NDArray[Any]:
+        if key in _DERIVED and self._derive is not None:
+            derive, self._derive = self._derive, None
+            for name, value in derive().items():
+                self[name] = _ro(value)
+            return self[key]
+        raise KeyError(key)
+
+    def names(self) -> set[str]:
+        """Every array's name, the derived ones included."""
+        return set(self) | (set(_DERIVED) if self._derive is not None else set())
+
+    def complete(self) -> dict[str, NDArray[Any]]:
+        """Every array, the derived ones computed."""
+        for name in _DERIVED:
+            self[name]  # noqa: B018 - computes them if absent
+        return dict(self)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_Arrays, (self.complete(),))
+
+
+def _derived(model: Any, q: NDArray[np.float64], v: NDArray[np.float64]) -> dict[str, Any]:
+    """The kinetic and potential energy [J] and the centre of mass [m] of every sample."""
+    data = model.createData()
+    n = q.shape[0]
+    kinetic = np.empty(n)
+    com = np.empty((n, 3))
+    for i in range(n):
+        # one forward kinematics a sample: the kinetic energy's, which the centre of mass
+        # then reads
+        kinetic[i] = pin.computeKineticEnergy(model, data, q[i], v[i])
+        com[i] = pin.centerOfMass(model, data, pin.KinematicLevel.POSITION, False)
+    # Pinocchio's potential energy in a uniform field, -m g . c, from the centre of mass
+    potential = -float(pin.computeTotalMass(model)) * (com @ np.asarray(model.gravity.linear))
+    # Armature (implicit servo damping) is not physical inertia: remove its kinetic share.
+    arm = np.asarray(model.armature)
+    kinetic -= 0.5 * np.sum(arm * v * v, axis=1)
+    return {"kinetic_energy": kinetic, "potential_energy": potential, "com": com}
 
 
 def quaternion_to_rpy(quat: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -147,32 +203,31 @@ def _check_samples(arrays: dict[str, NDArray[Any]], path: Path) -> None:
 class Trajectory:
     """Logged samples of one simulation run (build with :meth:`Simulation.run`)."""
 
-    def __init__(self, arrays: dict[str, NDArray[Any]], meta: dict[str, Any]) -> None:
-        """Wrap logged arrays and metadata (use the factories)."""
-        missing = [k for k in _ARRAYS if k not in arrays]
+    def __init__(
+        self,
+        arrays: dict[str, NDArray[Any]],
+        meta: dict[str, Any],
+        *,
+        derive: Callable[[], dict[str, NDArray[Any]]] | None = None,
+        copy: bool = True,
+    ) -> None:
+        """Wrap logged arrays and metadata (use the factories).
+
+        ``derive`` computes the energies and the centre of mass when first asked for (then
+        ``arrays`` may lack them); ``copy=False`` takes arrays that nothing else holds.
+        """
+        lazy = set(_DERIVED) if derive is not None else set()
+        missing = [k for k in _ARRAYS if k not in arrays and k not in lazy]
         if missing:
             raise ParameterError("arrays", f"missing {missing}")
-        self._a = {k: _ro(np.array(v)) for k, v in arrays.items()}
+        self._a = _Arrays({k: _ro(np.array(v) if copy else v) for k, v in arrays.items()}, derive)
         self.meta = dict(meta)
 
     @classmethod
     def from_simulation(cls, sim: Simulation, **logged: Any) -> Trajectory:
         """Build from a simulation's logs, adding the energies and the centre of mass."""
-        model, data = sim.model, sim.model.createData()
+        model = sim.model
         q, v = logged["q"], logged["v"]
-        n = q.shape[0]
-        kinetic = np.empty(n)
-        com = np.empty((n, 3))
-        for i in range(n):
-            # one forward kinematics a sample: the kinetic energy's, which the centre of mass
-            # then reads
-            kinetic[i] = pin.computeKineticEnergy(model, data, q[i], v[i])
-            com[i] = pin.centerOfMass(model, data, pin.KinematicLevel.POSITION, False)
-        # Pinocchio's potential energy in a uniform field, -m g . c, from the centre of mass
-        potential = -float(pin.computeTotalMass(model)) * (com @ np.asarray(model.gravity.linear))
-        # Armature (implicit servo damping) is not physical inertia: remove its kinetic share.
-        arm = np.asarray(model.armature)
-        kinetic -= 0.5 * np.sum(arm * v * v, axis=1)
         arrays = {
             k: logged[k]
             for k in ("time", "q", "v", "contact", "absorber", "energy", "footpad_positions")
@@ -183,7 +238,6 @@ class Trajectory:
                 arrays[k] = logged[k]
         if "touchdown_time" in logged:
             arrays["touchdown_time"] = logged["touchdown_time"]
-        arrays.update(kinetic_energy=kinetic, potential_energy=potential, com=com)
         meta = {
             "dt_s": sim.dt,
             "log_rate_hz": float(logged.get("log_rate", float("nan"))),
@@ -192,37 +246,19 @@ class Trajectory:
             # of which the compiled steps and the effective-mass refreshes [s]
             "stepping_time_s": float(logged.get("stepping_time", float("nan"))),
             "stop_reason": logged["stop_reason"],
-            "vehicle": sim.vehicle.name,
-            "gear": sim.vehicle.gear,
-            "terrain": sim.terrain.describe(),
-            "terrain_spec": sim.terrain.spec,
-            "total_mass_kg": sim.vehicle.total_mass,
-            "footpads": [f.name for f in sim.vehicle.footpads],
-            "joint_names": list(sim.model.names[2:]),
-            # every joint of the logged q and v (the root's too): name, Pinocchio type, nq, nv
-            "joints": [
-                [
-                    str(model.names[j]),
-                    model.joints[j].shortname(),
-                    model.joints[j].nq,
-                    model.joints[j].nv,
-                ]
-                for j in range(1, model.njoints)
-            ],
-            "footpad_legs": [int(f.leg) for f in sim.vehicle.footpads],
-            "absorber_legs": [int(a.leg) for a in sim.vehicle.absorbers],
-            "servo_joints": list(sim.servo_joint_names),
-            "nq": int(model.nq),
-            "nv": int(model.nv),
-            "locked": bool(sim.locked),
-            # enough to rebuild the model for a replay: the full vehicle's joint targets (the
-            # locked joints' angles) and its parameters when it is the paper's
-            "joint_targets": [float(x) for x in sim.targets[7:]],
-            "vehicle_params": (
-                None if sim.vehicle.params is None else _jsonable(sim.vehicle.params.to_dict())
+            # with Simulation.run(stop_on_overturn=True): the least stability distance over the
+            # logged samples [m] and the first sample's time below zero [s] (None: never)
+            **(
+                {
+                    "min_stability_distance_m": float(logged["min_stability_distance"]),
+                    "overturn_time_s": logged["overturn_time"],
+                }
+                if "min_stability_distance" in logged
+                else {}
             ),
+            **sim.static_meta(),
         }
-        return cls(arrays, meta)
+        return cls(arrays, meta, derive=lambda: _derived(model, q, v), copy=False)
 
     # ------------------------------------------------------------------ raw arrays
     @property
@@ -280,7 +316,7 @@ class Trajectory:
         return int(self._a["time"].shape[0])
 
     def __dir__(self) -> list[str]:
-        return sorted(set(super().__dir__()) | set(self._a))
+        return sorted(set(super().__dir__()) | self._a.names())
 
     def state(self, index: int = -1) -> State:
         """The simulation state of one sample, to continue from (``Simulation.run``).
@@ -702,7 +738,7 @@ class Trajectory:
         if path.suffix != ".npz":
             raise ParameterError("path", f"must end in .npz, got {str(path)!r}")
         path.parent.mkdir(parents=True, exist_ok=True)
-        arrays: dict[str, Any] = dict(self._a)
+        arrays: dict[str, Any] = self._a.complete()
         np.savez_compressed(
             path,
             meta=np.array(json.dumps(self.meta)),

@@ -1066,3 +1066,113 @@ def test_trajectory_csv(short_drop: Trajectory, tmp_path: Path) -> None:
     assert rows.shape == (len(short_drop), len(header))
     np.testing.assert_allclose(rows[:, 0], short_drop.time, rtol=1e-8, atol=1e-12)
     np.testing.assert_allclose(rows[:, 3], short_drop.base_position[:, 2], rtol=1e-8)
+
+
+# ---------------------------------------------------------------------- stops of the run
+def _sideways_landing(vy: float, physics: Physics | None = None) -> tuple[Simulation, object]:
+    """The paper's UAV from touchdown on flat ground at 1.5 m/s descent and vy [m/s]."""
+    from uavland.landing import touchdown_state
+
+    vehicle = Vehicle.paper()
+    state, targets = touchdown_state(vehicle, Flat(), vz=1.5, vy=vy, start="touchdown")
+    physics = physics if physics is not None else Physics.paper()
+    return Simulation(vehicle, Flat(), physics, targets=targets), state
+
+
+def test_stop_on_overturn_is_the_probe_at_every_sample() -> None:
+    """The compiled overturn check sees what the probe sees at every logged sample: the same
+    least distance, and the stop at the first sample below zero (mu_s = 5: the footpads grip
+    and the UAV tips over at 4 m/s)."""
+    from dataclasses import replace
+
+    from uavland.landing import OverturnProbe
+
+    gripping = replace(Physics.paper(), friction=FrictionParams(mu_s=5.0, mu_m=5.0))
+    sim, state = _sideways_landing(4.0, gripping)
+    full = sim.run(state, 2.0)
+    probe = OverturnProbe.of(sim)
+    d = np.array([probe.distance(full.q[i]) for i in range(len(full))])
+    first = int(np.argmax(d < 0.0))
+    assert d[first] < 0.0  # it does overturn
+    stopped = sim.run(state, 2.0, stop_on_overturn=True)
+    assert stopped.meta["stop_reason"] == "overturned"
+    assert stopped.meta["overturn_time_s"] == full.time[first]
+    assert len(stopped) == first + 1
+    least = d[: first + 1].min()
+    assert stopped.meta["min_stability_distance_m"] == pytest.approx(least, abs=1e-15)
+    # a landing that stays up: the least distance over every sample, no overturn
+    sim2, state2 = _sideways_landing(0.5)
+    up = sim2.run(state2, 0.3, stop_on_overturn=True)
+    probe2 = OverturnProbe.of(sim2)
+    d2 = [probe2.distance(up.q[i]) for i in range(len(up))]
+    assert up.meta["overturn_time_s"] is None and up.meta["stop_reason"] == "duration"
+    assert up.meta["min_stability_distance_m"] == pytest.approx(min(d2), abs=1e-15)
+
+
+def test_stop_every_asks_the_nth_samples(paper_sim: tuple[Simulation, np.ndarray]) -> None:
+    sim, q = paper_sim
+    asked: list[float] = []
+
+    def stop(t: float, q_: np.ndarray, v_: np.ndarray) -> bool:
+        asked.append(t)
+        return False
+
+    traj = sim.run((q, np.zeros(sim.model.nv)), 0.02, log_rate=1000.0, stop=stop, stop_every=5)
+    assert asked == pytest.approx(list(traj.time[4:-1:5]), abs=1e-12)
+    with pytest.raises(ParameterError, match="stop_every"):
+        sim.run((q, np.zeros(sim.model.nv)), 0.01, stop=stop, stop_every=0)
+
+
+def test_stop_on_overturn_needs_a_polygon(ball: Vehicle) -> None:
+    sim = _quiet_sim(ball, Flat(), Physics(), DEFAULT_DT)
+    with pytest.raises(ParameterError, match="three footpads"):
+        sim.run(_ball_state(0.2), 0.01, stop_on_overturn=True)
+
+
+def test_the_refresh_test_is_the_angle_rule() -> None:
+    """kernel.moved: a joint or the base turned by more than the tolerance [rad]."""
+    from uavland import kernel as engine
+
+    r = np.random.default_rng(55)
+    tol = 1e-3
+    for _ in range(500):
+        q = np.zeros(10)
+        quat = r.normal(size=4)
+        q[3:7] = quat / np.linalg.norm(quat)
+        ref = q.copy()
+        ref[7:] += r.uniform(-2e-3, 2e-3, 3)
+        axis = r.normal(size=3)
+        half = 0.5 * r.uniform(0.0, 2e-3)
+        turn = np.array([*(np.sin(half) * axis / np.linalg.norm(axis)), np.cos(half)])
+        x1, y1, z1, w1 = turn
+        x2, y2, z2, w2 = q[3:7]
+        ref[3:7] = (  # turn * q (x y z w)
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        )
+        expected = bool(np.max(np.abs(q[7:] - ref[7:])) > tol) or 2.0 * half > tol + 1e-9
+        if abs(2.0 * half - tol) > 1e-9:  # away from the threshold's round-off
+            assert engine.moved(q, ref, tol) == expected
+
+
+def test_the_energies_and_the_centre_of_mass_are_derived_on_first_use(
+    short_drop: Trajectory, paper_vehicle: Vehicle, tmp_path: Path
+) -> None:
+    """A trajectory derives its energies and centre of mass when first asked for; they are
+    Pinocchio's, and pickling or saving one carries them."""
+    import pickle
+
+    model, data = paper_vehicle.model, paper_vehicle.model.createData()
+    assert "com" in dir(short_drop)
+    copy = pickle.loads(pickle.dumps(short_drop))
+    for i in (0, len(short_drop) // 2, len(short_drop) - 1):
+        q = short_drop.q[i]
+        np.testing.assert_allclose(
+            short_drop.com[i], pin.centerOfMass(model, data, q, False), rtol=0, atol=1e-15
+        )
+    np.testing.assert_array_equal(copy.com, short_drop.com)
+    np.testing.assert_array_equal(copy.kinetic_energy, short_drop.kinetic_energy)
+    loaded = Trajectory.load(short_drop.save(tmp_path / "drop.npz"))
+    np.testing.assert_array_equal(loaded.potential_energy, short_drop.potential_energy)

@@ -409,3 +409,37 @@ def test_a_slope_is_no_step_solid(paper_vehicle: Vehicle) -> None:
         sim = Simulation(paper_vehicle, terrain, Physics(), warn_stable_step=False)
         engine = sim.engine_arrays()
         assert kernel._lone_step(engine.ints, engine.reals) == -1
+
+
+# The compiled stability distance (the classifier's overturn probe) against Pinocchio's
+# placements and centre of mass, at random configurations around the nominal pose (round-off
+# of two sums over 17 bodies: 1e-14 m).
+PROBE_TOL_M = 1e-14
+
+
+def test_the_compiled_stability_distance_is_pinocchios(paper_vehicle: Vehicle) -> None:
+    from uavland.landing import OverturnProbe
+    from uavland.stability import stability_distance_fast
+
+    sim = Simulation(paper_vehicle, Flat(), Physics(), warn_stable_step=False)
+    probe = OverturnProbe.of(sim)
+    model, data = sim.model, sim.model.createData()
+    frames = [model.getFrameId(f.name) for f in paper_vehicle.footpads]
+    r = rng(41)
+    q0 = paper_vehicle.nominal_configuration()
+    signs = set()
+    for _ in range(200):
+        q = q0.copy()
+        q[:3] = r.uniform(-1.0, 1.0, 3)
+        quat = np.array([*r.normal(scale=0.3, size=3), 1.0])
+        q[3:7] = quat / np.linalg.norm(quat)
+        q[7:] += r.uniform(-0.5, 0.5, q.size - 7)
+        com = pin.centerOfMass(model, data, q, False)
+        feet = np.array([pin.updateFramePlacement(model, data, f).translation for f in frames])
+        expected = stability_distance_fast(np.ascontiguousarray(feet[:, :2]), com[0], com[1])
+        got = probe.distance(q)
+        assert got == pytest.approx(expected, abs=PROBE_TOL_M)
+        np.testing.assert_allclose(probe.com, com, rtol=0, atol=PROBE_TOL_M)
+        np.testing.assert_allclose(probe.feet, feet, rtol=0, atol=PROBE_TOL_M)
+        signs.add(expected > 0.0)
+    assert signs == {True, False}  # stable and overturned configurations both met
