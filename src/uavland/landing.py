@@ -12,11 +12,12 @@ sample) with two early stops, which are what make a sweep affordable. Each ends 
 when its verdict is the verdict of the full run (docs/boundary.rst derives them;
 ``benchmarks/bench_boundary.py`` checks them against full runs):
 
-* **overturned**: the first logged sample whose stability distance (paper eq. 5) is negative;
-  the criterion of :mod:`uavland.stability`, evaluated by a compiled copy of it
-  (:class:`OverturnProbe`, also the stop of :func:`uavland.scenarios.land`'s
-  ``stop_on_overturn``). A landing is overturned when that distance is negative at any
-  sample, so the first one decides it.
+* **overturned**: the first logged sample whose stability distance (paper eq. 5) is negative
+  (:func:`uavland.stability.is_overturned`), checked by the run itself at every sample,
+  compiled, from the placements the step computed (:meth:`Simulation.run
+  <uavland.simulation.Simulation.run>`'s ``stop_on_overturn``, also what
+  :func:`uavland.scenarios.land`'s ``stop_on_overturn`` asks). A landing is overturned when
+  that distance is negative at any sample, so the first one decides it.
 * **certified** stable (``certify``, on by default): every footpad sticks and the kinetic
   energy plus the energy stored in the springs (contacts, absorbers, servos) is below the
   energy that tipping over the nearest edge of the footprint needs, over a margin
@@ -319,11 +320,11 @@ def touchdown_state(
 
 
 class OverturnProbe:
-    """The one overturn test: the stability distance (paper eq. 5) of a configuration.
+    """The stability distance (paper eq. 5) of any configuration, and the overturn test on it.
 
-    The classifier's watch and :func:`uavland.scenarios.land`'s ``stop_on_overturn`` both
-    use it. Called as a stop condition ``probe(t, q, v)``, it is True once the vehicle has
-    overturned (:meth:`overturned`).
+    The distance the run checks at every sample (``stop_on_overturn``) for a configuration
+    given apart from a run: the certificate asks it, and a user's own stop condition may be
+    one (``probe(t, q, v)`` is True once the vehicle has overturned, :meth:`overturned`).
 
     The distance is computed compiled (:func:`uavland.kernel.stability_at`: the engine's
     kinematics on a scratch copy of the simulation's arrays, its centre of mass, the stability

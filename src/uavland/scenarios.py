@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from uavland.errors import ParameterError
-from uavland.landing import G, OverturnProbe, Start, terrain_for, touchdown_state
+from uavland.landing import G, Start, terrain_for, touchdown_state
 from uavland.physics import Physics
 from uavland.simulation import DEFAULT_DT, Controller, Simulation
 from uavland.stability import StabilityHistory, stability_history
@@ -191,18 +191,15 @@ def land(
         v, terrain, vz=vz, vy=vy, start=start, gravity=physics.gravity or G
     )
     sim = Simulation(v, terrain, physics, dt=dt, targets=targets)
-    stops = []
-    if stop_on_overturn:
-        stops.append(OverturnProbe.of(sim))
     wall = _time.perf_counter()
     traj = sim.run(
         state,
         duration,
         log_rate=log_rate,
-        stop=stops or None,
         settle=settle,
         controller=controller,
         control_rate=control_rate,
+        stop_on_overturn=stop_on_overturn,
     )
     wall = _time.perf_counter() - wall
     history = stability_history(traj.time, traj.footpad_positions, traj.com)
