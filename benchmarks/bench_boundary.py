@@ -166,7 +166,7 @@ def exhaustive_check(result: Any, slopes: list[float], db: Path) -> dict[str, An
     with ProcessExecutor() as pool, ResultStore(db) as store:
         runner = Runner(pool, store, progress=Progress(False))
         [(boundaries, _)] = runner.drive(
-            [map_search(slopes, proto, SearchSpec(scan=0.25), guided=False)]
+            [map_search(slopes, proto, SearchSpec(scan=0.25), guided=False, stagger=False)]
         )
         ran = runner.stats.n_ran
     missing = []

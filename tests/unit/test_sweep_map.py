@@ -184,3 +184,50 @@ def test_a_kept_simulation_gives_the_bit_identical_landing() -> None:
     warm = simulate_landing(10.0, 3.05)
     assert warm == cold
     assert len(landing_mod._SIMULATIONS) == 2
+
+
+def test_the_staggered_scan_shifts_every_other_slope_by_half_a_step() -> None:
+    """The first round: slope 0 at multiples of the 3 m/s step, slope 1 half a step off."""
+    spec = SearchSpec(scan=3.0)
+    search = map_search([0.0, 0.5, 1.0], _proto(), spec)
+    first = next(search)
+    by_slope: dict[float, set[float]] = {}
+    for task in first:
+        by_slope.setdefault(task.slope_deg, set()).add(round(task.vy, 3))
+    regular = {-15.0, -12.0, -9.0, -6.0, -3.0, 0.0, 3.0, 6.0, 9.0, 12.0, 15.0}
+    assert by_slope[0.0] == regular == by_slope[1.0]
+    assert by_slope[0.5] == {
+        -15.0,
+        -13.5,
+        -10.5,
+        -7.5,
+        -4.5,
+        -1.5,
+        0.0,
+        1.5,
+        4.5,
+        7.5,
+        10.5,
+        13.5,
+        15.0,
+    }
+    unstaggered = next(map_search([0.0, 0.5, 1.0], _proto(), spec, stagger=False))
+    assert {round(t.vy, 3) for t in unstaggered if t.slope_deg == 0.5} == regular
+
+
+def test_a_staggered_scan_finds_an_island_between_the_unstaggered_points() -> None:
+    """An island of overturns 2 m/s wide about -4.5 m/s on the slopes above 4 deg: no point of
+    a plain 3 m/s scan (-6 and -3 m/s) falls into it; the shifted slopes' -4.5 m/s does, and
+    the neighbours learn it."""
+
+    def island(slope: float, vy: float) -> bool:
+        return paper_like(slope, vy) and not (-5.5 < vy < -3.5 and slope > 4.0)
+
+    (plain, _), _ = _drive(
+        map_search(SLOPES, _proto(), SearchSpec(scan=3.0), stagger=False), island
+    )
+    (staggered, _), _ = _drive(map_search(SLOPES, _proto(), SearchSpec(scan=3.0)), island)
+    exhaustive = _exhaustive(island, SearchSpec(scan=0.25))
+    for b, e in zip(staggered, exhaustive, strict=True):
+        assert _transitions(b) == _transitions(e), b.slope_deg
+    assert any(_transitions(b) != _transitions(e) for b, e in zip(plain, exhaustive, strict=True))

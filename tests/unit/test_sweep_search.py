@@ -229,9 +229,12 @@ def test_range_from_spec() -> None:
 
 
 def test_stability_boundary_with_an_analytic_map_inline() -> None:
+    # The island at 13 deg (0.8 to 1.1 m/s) is narrower than the map's default 3 m/s scan and
+    # on one slope only: a scan of 0.25 m/s (the single-slope default) meets it.
     result = stability_boundary(
         slopes_deg=[0.0, 10.0, 13.0],
         function="uavland.sweep.synthetic:paper_like",
+        scan=0.25,
         options=SweepOptions(executor="inline", progress=False),
     )
     b10 = result.at(10.0)

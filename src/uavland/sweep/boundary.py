@@ -193,13 +193,15 @@ def scan_points(
     hi_index: int,
     scan_step: int,
     excluded: Callable[[int], bool] = lambda _i: False,
+    offset: int = 0,
 ) -> tuple[set[int], dict[int, str]]:
     """The scan of one slope: the indices to evaluate, and the excluded ones it settles.
 
-    Every ``scan_step``-th index, the range's ends, vy = 0, and both sides of the excluded
-    region's edge (so that a stable interval reaching it ends exactly there).
+    Every ``scan_step``-th index (those equal to ``offset`` modulo the step), the range's
+    ends, vy = 0, and both sides of the excluded region's edge (so that a stable interval
+    reaching it ends exactly there).
     """
-    first = math.ceil(lo_index / scan_step) * scan_step
+    first = math.ceil((lo_index - offset) / scan_step) * scan_step + offset
     scan = set(range(first, hi_index + 1, scan_step)) | {lo_index, hi_index}
     if lo_index <= 0 <= hi_index:
         scan.add(0)
@@ -349,10 +351,15 @@ def map_search(
     spec: SearchSpec,
     *,
     guided: bool = True,
+    stagger: bool | None = None,
 ) -> Search[tuple[list[SlopeBoundary], dict[str, Result]]]:
     """The search over every slope at once, each slope using what its neighbours know.
 
     1. **Scan** every slope (:func:`scan_points`, every ``spec.scan`` m/s): the safety scan.
+       ``stagger`` (default: on for :data:`~uavland.sweep.lattice.MAP_MIN_SLOPES` slopes or
+       more) shifts every other slope's scan by half a step, so that two neighbouring slopes
+       together sample the range every half step, and the propagation (3.) carries what one
+       of them meets to the other.
     2. **Bisect** every bracket (a stable scan point beside one that is not) down to the
        lattice. Slopes are searched in tiers (:data:`TIER_SPACING`): the first tier's brackets
        are bisected at once; a later tier's start when the tiers before it are done, and
@@ -374,8 +381,11 @@ def map_search(
     excluded = [spec.excluded_index(s) for s in slopes_deg]
     known: list[dict[int, str]] = []
     asks: dict[int, set[int]] = {}
+    if stagger is None:
+        stagger = n >= MAP_MIN_SLOPES
     for i in range(n):
-        todo, settled = scan_points(lo, hi, spec.scan_step, excluded[i])
+        offset = spec.scan_step // 2 if stagger and i % 2 else 0
+        todo, settled = scan_points(lo, hi, spec.scan_step, excluded[i], offset)
         known.append(dict(settled))
         asks[i] = todo
     tiers = [_tier(i, n) for i in range(n)]
@@ -514,7 +524,7 @@ def stability_boundary(
         [(boundaries, _)] = session.runner.drive([map_search(slopes, proto, search)])
         stats = session.runner.stats
         where = session.executor.describe()  # type: ignore[union-attr]
-    settings = _settings(proto, search, where)
+    settings = _settings(proto, search, where, staggered=len(slopes) >= MAP_MIN_SLOPES)
     return BoundaryResult(
         boundaries=tuple(boundaries),
         settings=settings,
@@ -523,7 +533,9 @@ def stability_boundary(
     )
 
 
-def _settings(proto: Task, spec: SearchSpec, executor: str) -> dict[str, Any]:
+def _settings(
+    proto: Task, spec: SearchSpec, executor: str, *, staggered: bool = False
+) -> dict[str, Any]:
     inputs = proto.inputs()
     shared = {k: v for k, v in inputs.items() if k not in ("slope_deg", "vy_mps")}
     return {
@@ -531,6 +543,7 @@ def _settings(proto: Task, spec: SearchSpec, executor: str) -> dict[str, Any]:
         "vy_range_mps": list(spec.vy_range),
         "resolution_mps": spec.resolution,
         "scan_mps": spec.scan,
+        "scan_staggered": staggered,
         "vz_mps": spec.vz,
         "simulate_excluded": spec.simulate_excluded,
         "excluded_rule": "vy < 0 and |vy| tan(alpha) > vz",

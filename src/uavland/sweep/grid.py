@@ -232,7 +232,7 @@ def stability_grid(
 
 def _settings_plain(proto: Task, vz: float, simulate_excluded: bool, where: str) -> dict[str, Any]:
     s = _settings(proto, SearchSpec(vz=vz, simulate_excluded=simulate_excluded), where)
-    for k in ("vy_range_mps", "resolution_mps", "scan_mps"):
+    for k in ("vy_range_mps", "resolution_mps", "scan_mps", "scan_staggered"):
         s.pop(k, None)
     return s
 

@@ -28,9 +28,11 @@ EXCLUDED = "excluded"
 #: Default bisection resolution [m/s]: the paper quotes its boundaries to 1 mm/s.
 RESOLUTION_MPS = 1e-3
 #: Default scan step of a map of at least :data:`MAP_MIN_SLOPES` slopes [m/s] (the safety
-#: scan): with the map search's propagation it finds every transition that the exhaustive
-#: 0.25 m/s scan finds on the paper's map (benchmarks/bench_boundary.py, part D).
-MAP_SCAN_MPS = 2.0
+#: scan, staggered: every other slope's shifted by half a step, so neighbouring slopes sample
+#: every 1.5 m/s together): with the map search's propagation it finds every transition that
+#: the exhaustive 0.25 m/s scan finds on the paper's map, in 857 landings (2 m/s unstaggered:
+#: 1058; benchmarks/bench_boundary.py, part D).
+MAP_SCAN_MPS = 3.0
 #: Slopes from which the map's scan step is the default (each has a neighbour on both sides).
 MAP_MIN_SLOPES = 3
 #: The paper's range of horizontal speeds [m/s] (section 4.3).
