@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from uavland import kernel
 from uavland.layout import ENERGY_WIDTH, Energy, Header, Param
+from uavland.stability import is_overturned
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -540,3 +541,62 @@ def advance(
             energy[Energy.STATUS] = status
             return i + 1
     return 0
+
+
+@nb.njit(cache=True, error_model="numpy")
+def advance_logged(
+    state: NDArray[np.float64],
+    a: NDArray[np.float64],
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    n_blocks: int,
+    log_every: int,
+    from_packed: NDArray[np.int64],
+    from_work: NDArray[np.int64],
+    from_reals: NDArray[np.int64],
+    rows: NDArray[np.float64],
+    first_row: int,
+    distances: NDArray[np.float64],
+    watch: bool,
+    min_radius: float,
+) -> tuple[int, int, int, int]:
+    """Several logging periods in one call: :func:`advance` ``log_every`` steps, a sample.
+
+    The samples after the first ``n_blocks - 1`` blocks are logged here
+    (:func:`uavland.kernel.log_sample`, into ``rows[first_row + i]``, their stability
+    distances into ``distances``); the one after the last block is left to the caller, which
+    asks its stop conditions there. A block that fails, a sample whose deepest footpad is past
+    ``min_radius`` [m], or one overturned (with ``watch``) ends the call at once.
+
+    Returns:
+        (blocks run in full, samples logged, steps of a failed block or 0, why it ended: 0 all
+        done, 1 overturned at the last sample logged, 2 a footpad deeper than ``min_radius``
+        at the last sample logged).
+    """
+    energy = work[ints[Header.W_ENERGY] : ints[Header.W_ENERGY] + ENERGY_WIDTH]
+    logged = 0
+    for i in range(n_blocks):
+        failed = advance(state, a, ints, reals, work, log_every)
+        if failed:
+            return i, logged, failed, 0
+        if i == n_blocks - 1:
+            break
+        d = kernel.log_sample(
+            state,
+            ints,
+            reals,
+            work,
+            from_packed,
+            from_work,
+            from_reals,
+            rows[first_row + logged],
+            watch,
+        )
+        distances[first_row + logged] = d
+        logged += 1
+        if energy[Energy.MAX_DEPTH] > min_radius:
+            return i + 1, logged, 0, 2
+        if watch and is_overturned(d):
+            return i + 1, logged, 0, 1
+    return n_blocks, logged, 0, 0

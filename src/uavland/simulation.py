@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from uavland import _jitcache, contact_step, kernel
 from uavland.aba import advance as compiled_advance
+from uavland.aba import advance_logged as compiled_advance_logged
 from uavland.aba import compute as compiled_compute
 from uavland.aba import spatial_accelerations
 from uavland.constants import DEFAULT_DT, STANDARD_GRAVITY
@@ -1240,6 +1241,7 @@ class Simulation:
         log_t = np.empty(n_log)
         (from_packed, from_work, from_reals), row_layout = self._log_layout
         log_rows = np.empty((n_log, row_layout["width"]))
+        log_d = np.empty(n_log)  # the stability distances of the samples logged compiled
         if controller is not None and ns == 0:
             raise ParameterError(
                 "controller",
@@ -1326,15 +1328,7 @@ class Simulation:
                 # the kernel's largest depth first: one float, the footpads only past the least
                 # radius
                 if energy[max_depth] > min_radius and np.any(cout[:, ContactOut.DEPTH] > radius):
-                    worst_pad = int(np.argmax(cout[:, ContactOut.DEPTH] - radius))
-                    raise ContactError(
-                        f"footpad {self.vehicle.footpads[worst_pad].name} tunnelled "
-                        f"{cout[worst_pad, ContactOut.DEPTH]:.4g} m into the terrain (radius "
-                        f"{radius[worst_pad]:g} m) at t = {t:.6g} s, step {k}: the contact is too "
-                        "soft for this impact or dt too large",
-                        time=float(t),
-                        step=int(k),
-                    )
+                    raise self._tunnel_error(cout, radius, t, k)
                 if stop_on_overturn:
                     d_min = min(d_min, distance)
                     if is_overturned(distance):
@@ -1364,6 +1358,60 @@ class Simulation:
             # The hot loop, up to the next log, refresh or control call: one compiled call for
             # the whole block, or the reference path's calls step by step.
             block = min(next_log, next_refresh, next_control) - k
+            # Several whole logging periods in one compiled call, logging the samples between
+            # (none of them is a refresh, a control call, the end or a stop's sample): the
+            # Python of a sample is most of what a landing costs beside its steps.
+            periods = 0
+            if compiled and block == log_every and calm is None:
+                due = stop_every - n_logged % stop_every if stops else n_steps
+                periods = min(
+                    due,
+                    (next_refresh - k) // log_every,
+                    (next_control - k) // log_every,
+                    (n_steps - k) // log_every,
+                )
+            if periods >= 2:
+                started = time.perf_counter()
+                blocks, logged, failed, why = compiled_advance_logged(
+                    packed,
+                    a,
+                    ints,
+                    reals,
+                    work,
+                    periods,
+                    log_every,
+                    from_packed,
+                    from_work,
+                    from_reals,
+                    log_rows,
+                    n_logged,
+                    log_d,
+                    stop_on_overturn,
+                    min_radius,
+                )
+                stepping += time.perf_counter() - started
+                for j in range(logged):
+                    log_t[n_logged + j] = t0 + (k + (j + 1) * log_every) * dt
+                if stop_on_overturn and logged:
+                    d_min = min(d_min, float(np.min(log_d[n_logged : n_logged + logged])))
+                n_logged += logged
+                k += blocks * log_every + failed
+                if failed:
+                    status = int(energy[status_slot])
+                    continue
+                if why == 0:
+                    next_log = k  # the last period's sample: logged (and asked) above
+                    continue
+                # a sample logged here ended the call: the checks of the sample above
+                t = t0 + k * dt
+                next_log = min(k + log_every, n_steps)
+                if why == 2 and np.any(cout[:, ContactOut.DEPTH] > radius):
+                    raise self._tunnel_error(cout, radius, t, k)
+                if why == 1:
+                    overturn_time = t
+                    reason = "overturned"
+                    break
+                continue
             started = time.perf_counter()
             if compiled:
                 failed = compiled_advance(packed, a, ints, reals, work, block)
@@ -1406,6 +1454,24 @@ class Simulation:
             ),
         )
         return self._note_terrain_sampling(trajectory)
+
+    def _tunnel_error(
+        self,
+        cout: NDArray[np.float64],
+        radius: NDArray[np.float64],
+        t: float,
+        k: int,
+    ) -> ContactError:
+        """The error of a footpad deeper than its radius at time t [s], step k."""
+        worst_pad = int(np.argmax(cout[:, ContactOut.DEPTH] - radius))
+        return ContactError(
+            f"footpad {self.vehicle.footpads[worst_pad].name} tunnelled "
+            f"{cout[worst_pad, ContactOut.DEPTH]:.4g} m into the terrain (radius "
+            f"{radius[worst_pad]:g} m) at t = {t:.6g} s, step {k}: the contact is too "
+            "soft for this impact or dt too large",
+            time=float(t),
+            step=int(k),
+        )
 
     def _check_initial_state(
         self,

@@ -176,13 +176,15 @@ class StabilityHistory:
     overturn_time: float | None
 
 
+@nb.njit(cache=True)
 def is_overturned(d_min: float) -> bool:
     """The paper's overturn criterion (section 4.1): the stability distance d_min [m] < 0.
 
-    The one test: :func:`stability_history`, :class:`uavland.landing.OverturnProbe` (the
-    classifier's and the scenarios' stop) and the figures ask it.
+    The one test, compiled so that the step's own loop asks it too
+    (:meth:`uavland.simulation.Simulation.run`'s ``stop_on_overturn``):
+    :func:`stability_history`, :class:`uavland.landing.OverturnProbe` and the figures ask it.
     """
-    return bool(d_min < 0.0)
+    return d_min < 0.0
 
 
 def stability_history(

@@ -1176,3 +1176,22 @@ def test_the_energies_and_the_centre_of_mass_are_derived_on_first_use(
     np.testing.assert_array_equal(copy.kinetic_energy, short_drop.kinetic_energy)
     loaded = Trajectory.load(short_drop.save(tmp_path / "drop.npz"))
     np.testing.assert_array_equal(loaded.potential_energy, short_drop.potential_energy)
+
+
+@pytest.mark.parametrize("vy", [1.0, 4.5])  # stays up; overturns at 0.15 s (at 10 deg)
+def test_periods_logged_compiled_equal_the_sample_by_sample_loop(vy: float) -> None:
+    """Between a run's Python stops the compiled loop logs several samples in one call: the
+    trajectory is the one a stop asked at every sample (which keeps the Python loop) gives,
+    bit for bit, its overturn stop included."""
+    from uavland.landing import touchdown_state
+
+    vehicle = Vehicle.paper()
+    terrain = Slope(angle_deg=10.0)
+    state, targets = touchdown_state(vehicle, terrain, vz=1.5, vy=vy, start="touchdown")
+    sim = Simulation(vehicle, terrain, Physics.paper(), targets=targets)
+    every = sim.run(state, 0.6, stop=lambda t, q, v: False, stop_on_overturn=True)
+    fast = sim.run(state, 0.6, stop_on_overturn=True)
+    for name in ("time", "q", "v", "contact", "absorber", "energy", "contact_state"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(every, name), err_msg=name)
+    for key in ("stop_reason", "min_stability_distance_m", "overturn_time_s", "steps"):
+        assert fast.meta[key] == every.meta[key], key
