@@ -298,8 +298,9 @@ def add_commands(sub: Any) -> None:
         "--scan",
         type=float,
         default=None,
-        help="safety scan step [m/s] (default 2 on three slopes or more, 0.25 on fewer): an "
-        "island narrower than it that no scan point meets at any slope is missed",
+        help="safety scan step [m/s] (default 3 on three slopes or more, every other slope's "
+        "half a step off; 0.25 on fewer): an island narrower than it that no scan point meets "
+        "at any slope is missed",
     )
     p.add_argument(
         "--mode", choices=("search", "grid", "monte-carlo"), default="search", help="what to map"

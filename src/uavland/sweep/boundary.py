@@ -5,8 +5,9 @@ default) inside the requested range, and the slopes are searched together
 (:func:`map_search`), each using what its neighbours found:
 
 1. **Scan**: every ``scan``-th lattice point, the range's ends, vy = 0, and the first speed
-   past the excluded region: the safety scan (by default 2 m/s on a map of three slopes or
-   more, 0.25 m/s on fewer).
+   past the excluded region: the safety scan (by default 3 m/s on a map of three slopes or
+   more, staggered: every other slope's points half a step off, so that two neighbouring
+   slopes sample the range every 1.5 m/s together; 0.25 m/s on fewer slopes).
 2. **Bisect** every neighbouring pair of known points of which one is stable and the other
    not, until the two ends are neighbours on the lattice. Each transition is then known
    exactly to the resolution: the lower end and the upper end are one lattice step apart and
