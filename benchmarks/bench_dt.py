@@ -35,6 +35,7 @@ result to ``docs/_generated/convergence.json`` (docs/convergence.rst includes th
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -84,6 +85,10 @@ def _floats(text: str) -> tuple[float, ...]:
     return tuple(float(x) for x in text.split(",") if x.strip())
 
 
+#: The physics of the study (``--mu`` replaces its friction coefficients).
+PHYSICS = ul.Physics.paper()
+
+
 def landing_figures(name: str, dt: float) -> dict[str, Any]:
     """The figures of one landing at one dt."""
     make_terrain, vy = LANDINGS[name]
@@ -97,7 +102,7 @@ def landing_figures(name: str, dt: float) -> dict[str, Any]:
             vy=vy,
             duration=DURATION_S,
             dt=dt,
-            physics=ul.Physics.paper(),
+            physics=PHYSICS,
             log_rate=LOG_RATE_HZ,
         )
         wall = time.perf_counter() - start
@@ -224,7 +229,7 @@ def run(
             start = time.perf_counter()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", StableStepWarning)
-                b = boundary_at_slope(None, slope, ul.Physics.paper(), dt=dt)
+                b = boundary_at_slope(None, slope, PHYSICS, dt=dt)
             values.append(math.nan if b is None else float(b))
             say(
                 f"boundary {slope:4.1f} deg dt {dt:9.3g} s: {values[-1]:+.4f} m/s "
@@ -343,6 +348,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--boundary-dts", type=_floats, default=DEFAULT_BOUNDARY_DTS)
     ap.add_argument("--slopes", type=_floats, default=DEFAULT_SLOPES)
     ap.add_argument("--no-boundary", action="store_true")
+    ap.add_argument(
+        "--mu",
+        type=float,
+        default=None,
+        help="friction: mu_s = mu_m = MU (0: frictionless) instead of the paper's (a diagnosis; "
+        "not with --write-docs)",
+    )
     ap.add_argument("--write-docs", action="store_true")
     ap.add_argument("--json", action="store_true")
     ap.add_argument(
@@ -372,6 +384,15 @@ def main(argv: list[str] | None = None) -> int:
         if args.write_docs:
             write_docs(saved, rst)
         return 0
+    if args.mu is not None:
+        if args.write_docs:
+            ap.error("--mu is a diagnosis: the docs' table is the paper's physics")
+        if not (math.isfinite(args.mu) and args.mu >= 0.0):
+            ap.error(f"--mu must be >= 0, got {args.mu}")
+        global PHYSICS
+        PHYSICS = dataclasses.replace(
+            PHYSICS, friction=dataclasses.replace(PHYSICS.friction, mu_s=args.mu, mu_m=args.mu)
+        )
     machine, vers = machine_info(), versions()
     for line in header_lines(machine, vers):
         print(line, flush=True)
