@@ -542,15 +542,7 @@ def log_sample(
     if not watch:
         return math.nan
     nc = ints[Header.N_CONTACTS]
-    npt = ints[Header.N_POINTS]
-    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
-    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
-    xy = np.empty((nc, 2))
-    for c in range(nc):
-        xy[c, 0] = ppos[3 * cpt[c]]
-        xy[c, 1] = ppos[3 * cpt[c] + 1]
-    cx, cy, _ = center_of_mass(ints, reals, work)
-    return stability_distance_fast(xy, cx, cy)
+    return stability_from_work(ints, reals, work, np.empty((nc, 3)), np.empty(3))
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -599,6 +591,23 @@ def stability_at(
     ``com``), then :func:`uavland.stability.stability_distance_fast` of the footpads' xy.
     """
     kinematics(q, v, ints, reals, work)
+    return stability_from_work(ints, reals, work, feet, com)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stability_from_work(
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    feet: NDArray[np.float64],
+    com: NDArray[np.float64],
+) -> float:
+    """The stability distance d_min [m] of the placements in ``work``.
+
+    The footpads' world positions go into ``feet`` (nc, 3) and the centre of mass into
+    ``com``; the distance is :func:`uavland.stability.stability_distance_fast` of the
+    footpads' xy about the centre of mass's.
+    """
     nc = ints[Header.N_CONTACTS]
     npt = ints[Header.N_POINTS]
     cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
