@@ -21,8 +21,6 @@ Monte Carlo rules:
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -46,6 +44,7 @@ from uavland.sweep.landing import FAILED, STABLE
 from uavland.sweep.lattice import slope_list
 from uavland.sweep.options import SweepOptions, resolve
 from uavland.sweep.parameters import apply_parameters, parameter_path
+from uavland.sweep.results import rows_to_csv
 from uavland.sweep.runner import RunStats
 from uavland.sweep.tasks import (
     LandingTask,
@@ -235,16 +234,7 @@ class ProbabilityMap:
 
     def to_csv(self, path: str | Path | None = None) -> str:
         """One row per cell."""
-        rows = self.cells()
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=list(rows[0]))
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: "" if v is None else v for k, v in r.items()})
-        text = buf.getvalue()
-        if path is not None:
-            Path(path).write_text(text)
-        return text
+        return rows_to_csv(self.cells(), path)
 
     def to_dataframe(self) -> Any:
         """One row per cell, as :meth:`cells` and :meth:`to_csv`, as a :class:`pandas.DataFrame`.

@@ -15,7 +15,7 @@ import io
 import json
 import math
 from collections import Counter
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,6 +24,26 @@ from uavland.errors import ParameterError
 from uavland.sweep.landing import STABLE, exclusion_edge, upslope_trend_vy
 from uavland.sweep.lattice import EXCLUDED, lattice_speed, midpoint, segments, stable_runs
 from uavland.sweep.runner import RunStats
+
+
+def rows_to_csv(
+    rows: Sequence[Mapping[str, Any]],
+    path: str | Path | None = None,
+    empty_header: Sequence[str] = (),
+) -> str:
+    """CSV text of dict rows (None as an empty cell), written to ``path`` if given.
+
+    The header is the first row's keys (``empty_header`` when there is no row).
+    """
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else list(empty_header))
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: "" if v is None else v for k, v in row.items()})
+    text = buf.getvalue()
+    if path is not None:
+        Path(path).write_text(text)
+    return text
 
 
 @dataclass(frozen=True, slots=True)
@@ -244,16 +264,7 @@ class BoundaryResult:
 
     def to_csv(self, path: str | Path | None = None) -> str:
         """The table as CSV (written to ``path`` if given)."""
-        rows = self.table_rows()
-        buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["slope_deg"])
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: "" if v is None else v for k, v in row.items()})
-        text = buf.getvalue()
-        if path is not None:
-            Path(path).write_text(text)
-        return text
+        return rows_to_csv(self.table_rows(), path, ["slope_deg"])
 
     def format_table(self) -> str:
         """A plain-text table."""
