@@ -33,10 +33,10 @@ from uavland.errors import (
     SimulationDiverged,
     StableStepWarning,
 )
-from uavland.landing import CERTIFICATE_MARGIN, tipping_barrier, touchdown_state
+from uavland.landing import CERTIFICATE_MARGIN, OverturnProbe, tipping_barrier, touchdown_state
 from uavland.physics import Physics
 from uavland.simulation import ServoCommand, Simulation, State, steps_per_period
-from uavland.stability import is_overturned, stability_distance_fast
+from uavland.stability import is_overturned
 from uavland.terrain import Flat, Slope, Step, Terrain
 from uavland.vehicle.model import Vehicle
 
@@ -371,7 +371,7 @@ class LandingEnv(gym.Env[Observation, Action]):
         self._sim = sim
         self._model = sim.model
         self._data = sim.model.createData()
-        self._frames = [sim.model.getFrameId(f.name) for f in self.vehicle.footpads]
+        self._probe = OverturnProbe.of(sim)
         joints = [sim.model.joints[sim.model.getJointId(n)] for n in sim.servo_joint_names]
         self._servo_q = np.array([j.idx_q for j in joints], dtype=np.int64)
         self._servo_v = np.array([j.idx_v for j in joints], dtype=np.int64)
@@ -447,14 +447,11 @@ class LandingEnv(gym.Env[Observation, Action]):
 
     # ------------------------------------------------------------------ helpers
     def _stability_distance(self, q: NDArray[np.float64]) -> float:
-        """Stability distance at the model configuration q [m] (also leaves com and feet)."""
-        self._com = np.array(pin.centerOfMass(self._model, self._data, q, False))
-        self._feet = np.array(
-            [pin.updateFramePlacement(self._model, self._data, f).translation for f in self._frames]
-        )
-        return float(
-            stability_distance_fast(self._feet[:, :2], float(self._com[0]), float(self._com[1]))
-        )
+        """Stability distance at the model configuration q [m], by the classifier's probe.
+
+        The probe keeps the centre of mass and the footpads for the certificate.
+        """
+        return self._probe.distance(q)
 
     def _certified(self, state: State) -> bool:
         """The stable certificate of :mod:`uavland.sweep.landing` at the period's end.
@@ -468,7 +465,7 @@ class LandingEnv(gym.Env[Observation, Action]):
             return False
         energy = float(pin.computeKineticEnergy(self._model, self._data, state.q, state.v))
         energy += self._sim.stored_energy(state.q)
-        barrier = self.weight_n * tipping_barrier(self._com, self._feet)
+        barrier = self.weight_n * tipping_barrier(self._probe.com, self._probe.feet)
         return energy * CERTIFICATE_MARGIN < barrier
 
     def _observation(self) -> Observation:
