@@ -14,7 +14,8 @@ P. **Where a landing's time goes**: a seeded sample of A's landings, landed agai
    piece: set-up, stepping, stop checks, the trajectory, the result. Target: everything but
    the stepping at most 10 % of the stepping.
 B. **1 process against all cores**: the map's slopes every ``--subset-step`` deg, once with
-   one worker and once with the default executor, each on a fresh store. Target: 1.8x.
+   one worker and once with the default executor, each on a fresh store; and the paper's map
+   itself once more on one worker, against A. Target: 1.8x, on both.
 C. **The early verdicts**: every landing of A (and more, spread over the map, to at least
    1000), landed again for the full 2.2 s without the stable certificate: every verdict must
    be the same.
@@ -22,6 +23,11 @@ D. **The search against the exhaustive one**: the same map searched with the 0.2
    on every slope on its own (reusing A's store): every transition it finds must be among A's.
 E. **Dask**: a subset of the map on a Dask LocalCluster against local processes, bit for bit;
    and the per-task overhead of each executor (tasks that cost nothing).
+
+Landings run on speculation (a worker free while the search waits for a round's slowest landing
+runs one the search will likely ask next: :mod:`uavland.sweep.runner`) count in the landings
+run and the wall time; the search's own landings are those it asked. ``--no-speculate`` turns
+speculation off, to compare.
 
 ``--strict`` exits with status 1 when a target is missed or a check fails. The last line with
 ``--json`` is one JSON object.
@@ -43,6 +49,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from _common import header_lines, machine_info, now_iso, print_json, versions  # noqa: E402
 
+from uavland.landing import LandingSpec  # noqa: E402
 from uavland.sweep import (  # noqa: E402
     ProcessExecutor,
     ResultStore,
@@ -51,12 +58,15 @@ from uavland.sweep import (  # noqa: E402
     stability_boundary,
 )
 from uavland.sweep.boundary import (  # noqa: E402
+    MAP_SCAN_MPS,
     SearchSpec,
     map_search,
     prototype_task,
+    scan_points,
     slopes_from_spec,
 )
 from uavland.sweep.landing import simulate_landing  # noqa: E402
+from uavland.sweep.lattice import MAP_MIN_SLOPES, SCAN_MPS  # noqa: E402
 from uavland.sweep.progress import Progress  # noqa: E402
 from uavland.sweep.tasks import FunctionTask, LandingTask  # noqa: E402
 
@@ -77,6 +87,10 @@ PROFILE_SAMPLE = 100
 OVERHEAD_TASKS = 2000
 
 
+#: Whether the sweeps speculate (``--no-speculate``: not).
+SPECULATE = True
+
+
 def timed_map(slopes: list[float], workers: int | None, db: Path) -> dict[str, Any]:
     """One sweep on a fresh store: start-up, wall time, counts, per-landing figures."""
     t0 = time.perf_counter()
@@ -84,7 +98,8 @@ def timed_map(slopes: list[float], workers: int | None, db: Path) -> dict[str, A
     startup = time.perf_counter() - t0
     try:
         result = stability_boundary(
-            slopes_deg=slopes, options=SweepOptions(executor=executor, db=db, progress=False)
+            slopes_deg=slopes,
+            options=SweepOptions(executor=executor, db=db, progress=False, speculate=SPECULATE),
         )
     finally:
         executor.close()
@@ -97,6 +112,9 @@ def timed_map(slopes: list[float], workers: int | None, db: Path) -> dict[str, A
         "workers": executor.workers,
         "slopes": len(slopes),
         "landings": stats.n_ran,
+        "asked_by_the_search": stats.n_ran - stats.speculated + stats.speculated_used,
+        "speculated": stats.speculated,
+        "speculated_used": stats.speculated_used,
         "outcomes": dict(stats.ran),
         "startup_s": startup,
         "sweep_wall_s": stats.wall_time_s,
@@ -108,6 +126,43 @@ def timed_map(slopes: list[float], workers: int | None, db: Path) -> dict[str, A
         / max(len(landed), 1),
         "points": [(r.slope_deg, r.vy_mps, r.result.outcome) for r in landed],
         "result": result,
+    }
+
+
+def floor(slopes: list[float], db: Path, workers: int) -> dict[str, Any]:
+    """What any search with A's safety scan and resolution must land, at A's landing costs.
+
+    The scan points (the staggered scan of :func:`map_search`) and both lattice neighbours of
+    every transition A resolved to one lattice step: no search that keeps the scan and the
+    1 mm/s resolution lands fewer. Their worker time, from A's store, over the workers, is a
+    lower bound of the map's wall time with this engine and these certificates.
+    """
+    staggered = len(slopes) >= MAP_MIN_SLOPES  # as stability_boundary chooses
+    spec = SearchSpec(scan=MAP_SCAN_MPS if staggered else SCAN_MPS, vz=LandingSpec().vz)
+    lo, hi = spec.indices()
+    step = spec.scan_step
+    with ResultStore(db) as store:
+        rows = [r for r in store.rows() if r.result.metrics.get("steps")]
+    by_slope: dict[float, dict[int, Any]] = {}
+    for r in rows:
+        by_slope.setdefault(r.slope_deg, {})[round(r.vy_mps / spec.resolution)] = r.result
+    must: list[Any] = []
+    for i, slope in enumerate(slopes):
+        landed = by_slope.get(slope, {})
+        offset = step // 2 if staggered and i % 2 else 0
+        scan, _ = scan_points(lo, hi, step, spec.excluded_index(slope), offset)
+        keep = {k for k in scan if k in landed}
+        order = sorted(landed)
+        for a, b in zip(order, order[1:], strict=False):
+            if b - a == 1 and (landed[a].outcome == "stable") != (landed[b].outcome == "stable"):
+                keep |= {a, b}
+        must += [landed[k] for k in keep]
+    worker_s = sum(r.wall_time_s for r in must)
+    return {
+        "landings": len(must),
+        "worker_s": worker_s,
+        "wall_s_at_least": worker_s / workers,
+        "simulated_s": sum(r.metrics["simulated_time_s"] for r in must),
     }
 
 
@@ -222,14 +277,25 @@ def dask_check(slopes: list[float], tmp: Path) -> dict[str, Any]:
     except ImportError:  # pragma: no cover - the dask extra
         return {"skipped": "dask is not installed"}
     results = {}
+    answers = {}
     for name, make in (("processes", ProcessExecutor), ("dask", DaskExecutor)):
         with make() as executor:
             db = tmp / f"e-{name}.sqlite"
-            stability_boundary(
-                slopes_deg=slopes, options=SweepOptions(executor=executor, db=db, progress=False)
-            )
+            answers[name] = [
+                (b.to_dict(), b.points)
+                for b in stability_boundary(
+                    slopes_deg=slopes,
+                    options=SweepOptions(
+                        executor=executor, db=db, progress=False, speculate=SPECULATE
+                    ),
+                ).boundaries
+            ]
         with ResultStore(db) as store:
             results[name] = {r.key: (r.result.outcome, r.result.metrics) for r in store.rows()}
+    # What speculation ran beyond the search's asks depends on timing: the landings both ran
+    # (every one the search asked among them) must be equal, and the answers.
+    common = results["processes"].keys() & results["dask"].keys()
+    asked = sum(b["evaluations"] for b, _ in answers["processes"])
     overhead = {}
     tasks = [
         FunctionTask(function="uavland.sweep.synthetic:intervals", slope_deg=0.0, vy=i * 1e-3)
@@ -242,8 +308,12 @@ def dask_check(slopes: list[float], tmp: Path) -> dict[str, Any]:
             runner.map(tasks)
             overhead[name] = 1e3 * (time.perf_counter() - t0) / len(tasks) * executor.workers
     return {
-        "rows": len(results["processes"]),
-        "bit_identical": results["processes"] == results["dask"],
+        "rows": len(common),
+        "rows_only_one": len(results["processes"].keys() ^ results["dask"].keys()),
+        "asked": asked,
+        "bit_identical": answers["processes"] == answers["dask"]
+        and len(common) >= asked
+        and all(results["processes"][k] == results["dask"][k] for k in common),
         "per_task_overhead_ms": overhead,
     }
 
@@ -255,8 +325,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="slopes 0:20:5; C, D and E small")
     parser.add_argument("--strict", action="store_true", help="exit 1 on a miss or a failed check")
     parser.add_argument("--json", action="store_true", help="print one JSON object last")
+    parser.add_argument(
+        "--no-speculate", action="store_true", help="the sweeps without speculation"
+    )
     args = parser.parse_args(argv)
-    global HELD_OUT, OVERHEAD_TASKS
+    global HELD_OUT, OVERHEAD_TASKS, SPECULATE
+    SPECULATE = not args.no_speculate
     if args.quick:
         HELD_OUT, OVERHEAD_TASKS = 0, 200
     slopes = slopes_from_spec("0:20:5" if args.quick else args.slopes)
@@ -269,20 +343,26 @@ def main(argv: list[str] | None = None) -> int:
         full = timed_map(slopes, None, tmpdir / "a.sqlite")
         result = full.pop("result")
         points = full.pop("points")
+        least = floor(slopes, tmpdir / "a.sqlite", full["workers"])
         prof = profile(points)
         one = timed_map(subset, 1, tmpdir / "b1.sqlite")
         many = timed_map(subset, None, tmpdir / "bn.sqlite")
-        for run in (one, many):
+        one_map = timed_map(slopes, 1, tmpdir / "b1map.sqlite")
+        for run in (one, many, one_map):
             run.pop("result")
             run.pop("points")
         checks = held_out(points, None)
         search = exhaustive_check(result, slopes, tmpdir / "a.sqlite")
         dask = dask_check(dask_slopes, tmpdir)
     speedup = one["sweep_wall_s"] / many["sweep_wall_s"] if many["sweep_wall_s"] else None
+    speedup_map = one_map["sweep_wall_s"] / full["sweep_wall_s"] if full["sweep_wall_s"] else None
     misses = {
         "wall": full["total_wall_s"] > TARGET_S,
         "landings": full["landings"] > TARGET_LANDINGS,
-        "speedup": speedup is None or speedup < TARGET_SPEEDUP,
+        "speedup": speedup is None
+        or speedup < TARGET_SPEEDUP
+        or speedup_map is None
+        or speedup_map < TARGET_SPEEDUP,
         "overhead": prof["beside_stepping"] is None or prof["beside_stepping"] > TARGET_OVERHEAD,
         "verdicts": bool(checks["disagreements"]),
         "search": any(not m["fine_structure"] for m in search["missing"]),
@@ -301,10 +381,15 @@ def main(argv: list[str] | None = None) -> int:
         f"   {full['total_wall_s']:.1f} s ({full['startup_s']:.1f} s start-up + "
         f"{full['sweep_wall_s']:.1f} s sweep): {mark('wall')} (target <= {TARGET_S:g} s)",
         f"   {full['landings']} landings ({full['outcomes']}): {mark('landings')} (target <= "
-        f"{TARGET_LANDINGS})",
+        f"{TARGET_LANDINGS}); the search asked {full['asked_by_the_search']}, "
+        f"{full['speculated']} ran on speculation ({full['speculated_used']} of them asked later)",
         f"   {full['task_time_per_landing_ms']:.1f} ms per landing in its worker, "
         f"{full['mean_simulated_time_s']:.3f} s simulated on average; stops "
         f"{full['stop_reasons']}",
+        f"   the least any search keeping this scan and resolution lands (the scan, both sides "
+        f"of every transition): {least['landings']} of A's landings, {least['worker_s']:.1f} s "
+        f"of a worker ({least['simulated_s']:.0f} s simulated): at least "
+        f"{least['wall_s_at_least']:.1f} s on {full['workers']} workers",
         "",
         f"P. a landing's time by piece ({prof['landings']} of A's landings, in this process, "
         f"{prof['wall_per_landing_ms']:.1f} ms each):",
@@ -314,8 +399,10 @@ def main(argv: list[str] | None = None) -> int:
         "",
         f"B. 1 process against {many['workers']} on {len(subset)} slopes "
         f"({', '.join(f'{s:g}' for s in subset)} deg): {one['sweep_wall_s']:.1f} s against "
-        f"{many['sweep_wall_s']:.1f} s, speed-up {speedup or 0:.2f}x: {mark('speedup')} "
-        f"(target >= {TARGET_SPEEDUP:g}x)",
+        f"{many['sweep_wall_s']:.1f} s, speed-up {speedup or 0:.2f}x; the whole map on 1 "
+        f"process {one_map['sweep_wall_s']:.1f} s against A's {full['sweep_wall_s']:.1f} s, "
+        f"speed-up {speedup_map or 0:.2f}x: {mark('speedup')} (target >= {TARGET_SPEEDUP:g}x, "
+        "both)",
         "",
         f"C. {checks['landings']} landings again for the full 2.2 s without the certificate "
         f"({checks['wall_s']:.0f} s): {checks['landings'] - len(checks['disagreements'])} "
@@ -337,7 +424,9 @@ def main(argv: list[str] | None = None) -> int:
         "",
         f"E. Dask LocalCluster against processes on {len(dask_slopes)} slopes: "
         + (
-            f"{dask['rows']} rows, bit-identical: {dask['bit_identical']} ({mark('dask')}); "
+            f"the answers and the {dask['rows']} landings both ran ({dask['asked']} asked by "
+            f"the search; {dask['rows_only_one']} run on speculation by one only), "
+            f"bit-identical: {dask['bit_identical']} ({mark('dask')}); "
             "per-task overhead (tasks that cost nothing, ms of a worker): "
             + ", ".join(f"{k} {v:.2f}" for k, v in dask["per_task_overhead_ms"].items())
             if "rows" in dask
@@ -353,10 +442,14 @@ def main(argv: list[str] | None = None) -> int:
                 "machine": machine,
                 "versions": vers,
                 "map": {**full, "slopes_deg": slopes},
+                "floor": least,
                 "profile": prof,
                 "one_process": one,
                 "all_processes": many,
                 "speedup": speedup,
+                "one_process_map": one_map,
+                "speedup_map": speedup_map,
+                "speculate": SPECULATE,
                 "held_out": checks,
                 "search": search,
                 "dask": dask,

@@ -424,12 +424,18 @@ def test_two_drivers_on_one_store_split_the_work(
     for run in runs:
         assert run["boundaries"] == table  # bit-identical to one driver's
     ran = [run["run"]["ran"] for run in runs]
-    assert sum(ran) == n_tasks, ran  # every task once, not twice
-    assert len(_executions(log)) == n_tasks
+    # A driver waiting for the other's leased tasks speculates (runs what its search will
+    # likely ask next): beyond the search's tasks it may run some the search never asks.
+    extra = sum(ran) - n_tasks
+    assert 0 <= extra <= sum(run["run"]["speculated"] for run in runs), ran
+    executions = _executions(log)
+    assert len(executions) == len(set(executions)) == sum(ran)  # every task once, not twice
     assert min(ran) > 0, ran  # both did work
-    assert all(run["run"]["ran"] + run["run"]["reused"] == n_tasks for run in runs)
+    for run in runs:  # each asked every task once: run, run on speculation, or reused
+        r = run["run"]
+        assert r["ran"] - r["speculated"] + r["speculated_used"] + r["reused"] == n_tasks, r
     with ResultStore(db) as store:
-        assert len(store) == n_tasks and store.leases() == []  # released at the end
+        assert len(store) == sum(ran) and store.leases() == []  # released at the end
 
 
 def test_a_killed_driver_s_leased_task_is_taken_over(
@@ -474,10 +480,13 @@ def test_a_killed_driver_s_leased_task_is_taken_over(
             _stop(second)
     run = json.loads(out)
     assert run["boundaries"] == table
-    assert run["run"]["ran"] == n_tasks - by_first  # nothing the first stored ran again
+    r = run["run"]  # the second asked every task once: run, run on speculation, or reused
+    assert r["ran"] - r["speculated"] + r["speculated_used"] + r["reused"] == n_tasks, r
     with ResultStore(db) as store:
-        assert len(store) == n_tasks and store.leases() == []
-        workers = {r.key: r.result.worker for r in store.rows()}
+        # nothing the first stored ran again; beyond the search's tasks, only speculation's
+        assert len(store) == by_first + r["ran"] and store.leases() == []
+        assert n_tasks <= len(store) <= n_tasks + r["speculated"]
+        workers = {row.key: row.result.worker for row in store.rows()}
     for lease in held:  # the killed driver's tasks, finished by the second
         assert workers[lease["key"]].endswith(f":{second.pid}")
     # Every task ran to its end once, but for a task the first driver had finished and not
@@ -486,4 +495,4 @@ def test_a_killed_driver_s_leased_task_is_taken_over(
     executions = _executions(log)
     assert sum(1 for line in executions if line.startswith(f"{first.pid} ")) == STALL_AFTER
     assert STALL_AFTER - by_first in (0, 1)
-    assert len(executions) == n_tasks + (STALL_AFTER - by_first)
+    assert len(executions) == by_first + r["ran"] + (STALL_AFTER - by_first)

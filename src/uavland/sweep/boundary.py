@@ -35,7 +35,7 @@ end (``transition``, ``excluded`` or ``range``), and every transition found.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Generator, Mapping, Sequence
+from collections.abc import Callable, Generator, Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -44,9 +44,7 @@ from numpy.typing import ArrayLike
 from uavland._version import __version__
 from uavland.landing import LandingSpec
 from uavland.sweep.executors import SweepExecutor, make_executor
-from uavland.sweep.landing import (
-    STABLE,
-)
+from uavland.sweep.landing import OVERTURNED, STABLE
 from uavland.sweep.lattice import (
     EXCLUDED,
     MAP_MIN_SLOPES,
@@ -66,7 +64,7 @@ from uavland.sweep.lattice import (
 from uavland.sweep.options import SweepOptions, resolve
 from uavland.sweep.progress import Progress
 from uavland.sweep.results import BoundaryResult, SlopeBoundary, Transition, summarise
-from uavland.sweep.runner import Runner, Search
+from uavland.sweep.runner import Batch, Runner, Search
 from uavland.sweep.store import ResultStore
 from uavland.sweep.tasks import FunctionTask, LandingTask, Result, Task
 
@@ -391,13 +389,41 @@ def map_search(
         asks[i] = todo
     tiers = [_tier(i, n) for i in range(n)]
     results: dict[str, Result] = {}
+
+    def task_at(i: int, k: int) -> LandingTask | FunctionTask:
+        return prototype.with_point(slopes_deg[i], lattice_speed(k, spec.resolution))
+
+    def likely_next(
+        tasks: Mapping[tuple[int, int], LandingTask | FunctionTask],
+    ) -> Callable[[Mapping[str, Result]], Iterator[LandingTask | FunctionTask]]:
+        """The next round's likely tasks, given the results of this round so far."""
+
+        def speculate(so_far: Mapping[str, Result]) -> Iterator[LandingTask | FunctionTask]:
+            base = [dict(k) for k in known]
+            pending = []
+            for (i, k), task in tasks.items():
+                got = so_far.get(task.key)
+                if got is None:
+                    pending.append((i, k))
+                else:
+                    base[i][k] = got.outcome
+            # the round as if it ended now, then each pending point either way
+            for point, outcome in [(None, STABLE)] + [
+                (p, o) for p in pending for o in (STABLE, OVERTURNED)
+            ]:
+                guess = [dict(k) for k in base]
+                if point is not None:
+                    guess[point[0]][point[1]] = outcome
+                for i, ks in sorted(_next_map_round(guess, excluded, tiers, guided).items()):
+                    for k in sorted(ks):
+                        if (i, k) not in tasks:
+                            yield task_at(i, k)
+
+        return speculate
+
     while asks:
-        tasks = {
-            (i, k): prototype.with_point(slopes_deg[i], lattice_speed(k, spec.resolution))
-            for i, ks in asks.items()
-            for k in sorted(ks)
-        }
-        got = yield list(tasks.values())
+        tasks = {(i, k): task_at(i, k) for i, ks in asks.items() for k in sorted(ks)}
+        got = yield Batch(tasks.values(), likely_next(tasks))
         for (i, k), task in tasks.items():
             results[task.key] = got[task.key]
             known[i][k] = got[task.key].outcome
@@ -460,6 +486,7 @@ class _Session:
             timeout=timeout,
             retry_failed=retry_failed,
             progress=bar,
+            speculate=options.speculate,
         )
 
     def __enter__(self) -> _Session:

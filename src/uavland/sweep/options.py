@@ -59,6 +59,9 @@ class SweepOptions:
         timeout: Wall-clock budget of one simulation [s] (None: no budget).
         progress: Show a progress bar (None: on an interactive terminal outside CI), or a
             :class:`~uavland.sweep.progress.Progress`.
+        speculate: Let a worker that would wait for a search's slowest landing run a landing
+            the search will likely ask next (:mod:`uavland.sweep.runner`; the answers are the
+            same either way; off spends no work on landings the search never asks).
 
     Raises:
         ParameterError: An unknown executor, a worker count below 1 or a budget <= 0.
@@ -71,6 +74,7 @@ class SweepOptions:
     retry_failed: bool = False
     timeout: float | None = DEFAULT_TIMEOUT_S
     progress: bool | Progress | None = None
+    speculate: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.executor, SweepExecutor) and self.executor not in EXECUTORS:
@@ -95,6 +99,8 @@ class SweepOptions:
             raise ParameterError(
                 "retry_failed", f"must be True or False, got {self.retry_failed!r}"
             )
+        if not isinstance(self.speculate, bool):
+            raise ParameterError("speculate", f"must be True or False, got {self.speculate!r}")
 
 
 #: The old keywords of a landing, now :class:`~uavland.landing.LandingSpec`'s fields.
@@ -108,8 +114,9 @@ SPEC_KEYWORDS = (
     "settle_speed",
     "settle_time",
 )
-#: The old keywords of the run, now :class:`SweepOptions`' fields.
-OPTION_KEYWORDS = tuple(f.name for f in fields(SweepOptions))
+#: The old keywords of the run, now :class:`SweepOptions`' fields (``speculate`` came after
+#: them: it has no keyword form).
+OPTION_KEYWORDS = tuple(f.name for f in fields(SweepOptions) if f.name != "speculate")
 
 
 def spec_of(

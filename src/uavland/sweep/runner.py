@@ -17,6 +17,17 @@ that kills its worker (twice: :data:`MAX_WORKER_DEATHS`) is recorded as an ``err
 others complete. At most ``max_in_flight``
 tasks are out at once (two per worker), which bounds what a killed driver loses.
 
+**Speculation** (``speculate``, on by default). A search may yield a :class:`Batch`, which
+names the tasks its next batch will likely hold given the results of this one so far
+(:attr:`Batch.speculate`). When a worker would otherwise wait for the slowest task of a
+batch (nothing is queued and fewer tasks than workers are out), the runner runs the next of
+those. The search is never told: it asks what it asks, as without speculation, and a result
+it asks that speculation computed is simply there; so its answer is the same bit for bit,
+and only the otherwise idle time of the workers is spent (a speculative task is taken only
+when a worker is free, so a task a search asks waits behind at most one per worker). Every
+speculative result is stored like any other. :attr:`RunStats.speculated` counts them,
+:attr:`RunStats.speculated_used` those a search asked for later.
+
 Several drivers can share one store and split the work: before a task is submitted its lease
 is taken (:meth:`~uavland.sweep.store.ResultStore.claim`, in the transaction that checks the
 store has no result for it yet). A task leased by another live driver waits: the runner polls
@@ -34,7 +45,7 @@ import itertools
 import logging
 import time
 from collections import Counter, deque
-from collections.abc import Generator, Iterable, Mapping, Sequence
+from collections.abc import Callable, Generator, Iterable, Mapping, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
@@ -51,6 +62,30 @@ log = logging.getLogger("uavland.sweep")
 T = TypeVar("T")
 #: A search: yields batches of tasks, is sent their results, returns its answer.
 Search = Generator[Sequence[Task], Mapping[str, Result], T]
+#: Most speculative candidates looked at each time a worker is free (a bound on the driver's
+#: time spent looking: candidates already known are skipped).
+SPECULATION_LOOKAHEAD = 64
+
+
+class Batch(list[Task]):
+    """A batch of a search's tasks, with the tasks its next batch will likely ask.
+
+    Args:
+        tasks: The tasks of this batch.
+        speculate: Given the results of this batch so far (by key; the runner's, a superset),
+            the tasks the search's next batch will likely hold, the likeliest first (lazily:
+            the runner takes only as many as it has free workers). It must not change the
+            search's state.
+    """
+
+    def __init__(
+        self,
+        tasks: Iterable[Task],
+        speculate: Callable[[Mapping[str, Result]], Iterable[Task]] | None = None,
+    ) -> None:
+        super().__init__(tasks)
+        self.speculate = speculate
+
 
 #: A task in flight when this many workers died is recorded as an error.
 MAX_WORKER_DEATHS = 2
@@ -72,6 +107,9 @@ class RunStats:
         from_other_drivers: Of ``reused``, results another driver on the same store computed
             while this one waited for them.
         worker_deaths: Times the executor lost a worker.
+        speculated: Of ``ran``, tasks run on speculation (a worker was free while a search
+            waited; see the module docstring).
+        speculated_used: Of ``speculated``, those a search asked for afterwards.
         wall_time_s: Wall time of the sweep [s] (the executor's start-up excluded).
         task_time_s: Sum of the tasks' own wall times [s].
     """
@@ -81,6 +119,8 @@ class RunStats:
     retried: int = 0
     from_other_drivers: int = 0
     worker_deaths: int = 0
+    speculated: int = 0
+    speculated_used: int = 0
     wall_time_s: float = 0.0
     task_time_s: float = 0.0
 
@@ -105,6 +145,8 @@ class RunStats:
             "retried": self.retried,
             "from_other_drivers": self.from_other_drivers,
             "worker_deaths": self.worker_deaths,
+            "speculated": self.speculated,
+            "speculated_used": self.speculated_used,
             "wall_time_s": self.wall_time_s,
             "task_time_s": self.task_time_s,
             "mean_task_time_s": self.task_time_s / n if n else None,
@@ -124,6 +166,11 @@ class RunStats:
             text += f"; retried {self.retried} failed"
         if self.from_other_drivers:
             text += f"; {self.from_other_drivers} computed by another driver on the store"
+        if self.speculated:
+            text += (
+                f"; {self.speculated} of them on speculation while a worker was free "
+                f"({self.speculated_used} used)"
+            )
         if self.worker_deaths:
             text += f"; {self.worker_deaths} worker deaths"
         return text
@@ -140,6 +187,8 @@ class Runner:
         progress: Progress display (default: a bar on an interactive terminal).
         max_in_flight: Tasks out at once (default two per worker).
         grace: Added to twice the timeout before the backstop gives up on a worker [s].
+        speculate: Run the tasks a waiting search's :class:`Batch` names as likely next on
+            workers that would otherwise be idle (see the module docstring).
     """
 
     def __init__(
@@ -152,6 +201,7 @@ class Runner:
         progress: Progress | None = None,
         max_in_flight: int | None = None,
         grace: float = 30.0,
+        speculate: bool = True,
     ) -> None:
         if timeout is not None and not timeout > 0.0:
             raise ParameterError("--timeout", f"must be > 0 [s], got {timeout!r}")
@@ -162,6 +212,7 @@ class Runner:
         self.progress = progress or Progress()
         self.max_in_flight = max_in_flight or 2 * executor.workers
         self.grace = grace
+        self.speculate = bool(speculate)
         self.stats = RunStats()
         self.results: dict[str, Result] = {}
         self._retried: set[str] = set()
@@ -214,8 +265,16 @@ class Runner:
         )
         in_flight: dict[cf.Future[Result], tuple[str, float]] = {}
         deaths: Counter[str] = Counter()
+        # speculation: search -> its waiting batch's source of likely next tasks; the keys
+        # run on speculation (all, and those no search has asked yet); keys not to speculate
+        # on again (stored already, or leased by another driver)
+        speculators: dict[int, Any] = {}
+        speculated: set[str] = set()
+        unasked: set[str] = set()
+        passed: set[str] = set()
 
         def advance(i: int, sent: Mapping[str, Result] | None) -> None:
+            speculators.pop(i, None)
             try:
                 batch = searches[i].send(sent) if sent is not None else next(searches[i])
             except StopIteration as stop:
@@ -226,6 +285,9 @@ class Runner:
             for task in batch:
                 keys.append(task.key)
                 tasks.setdefault(task.key, task)
+                if task.key in unasked:
+                    unasked.discard(task.key)
+                    self.stats.speculated_used += 1
             asked[i] = keys
             missing = {k for k in keys if k not in self.results}
             if missing:
@@ -235,6 +297,9 @@ class Runner:
                 ready.append((i, {k: self.results[k] for k in keys}))
                 return
             need[i] = missing
+            source = getattr(batch, "speculate", None)
+            if self.speculate and source is not None:
+                speculators[i] = source
             fresh = [k for k in missing if k not in queued]
             for k in missing:
                 waiters.setdefault(k, []).append(i)
@@ -273,6 +338,41 @@ class Runner:
                     time.perf_counter(),
                 )
 
+        def speculate(free: int) -> None:
+            """Submit up to ``free`` tasks the waiting searches will likely ask next."""
+            picked: dict[str, Task] = {}
+            for i, source in list(speculators.items()):
+                if i not in need:
+                    continue
+                for n, task in enumerate(source(self.results)):
+                    if n >= SPECULATION_LOOKAHEAD or len(picked) >= free:
+                        break
+                    key = task.key
+                    if key in self.results or key in queued or key in passed:
+                        continue
+                    picked[key] = task
+                if len(picked) >= free:
+                    break
+            if not picked:
+                return
+            if self.store is not None:
+                stored = set(self.store.get_many(list(picked)))
+                passed.update(stored)
+                picked = {k: t for k, t in picked.items() if k not in stored}
+            claim = self._claim(list(picked))
+            passed.update(claim.done)
+            passed.update(claim.busy)
+            for key in claim.granted:
+                tasks.setdefault(key, picked[key])
+                queued.add(key)
+                speculated.add(key)
+                unasked.add(key)
+                self.progress.expect(1)
+                in_flight[self.executor.submit(tasks[key], self.timeout)] = (
+                    key,
+                    time.perf_counter(),
+                )
+
         while True:
             while ready:
                 advance(*ready.popleft())
@@ -300,6 +400,8 @@ class Runner:
                 while queue and len(in_flight) < self.max_in_flight:
                     free = self.max_in_flight - len(in_flight)
                     start([heapq.heappop(queue) for _ in range(min(free, len(queue)))])
+                if speculators and not queue and len(in_flight) < self.executor.workers:
+                    speculate(self.executor.workers - len(in_flight))
             if not in_flight:
                 continue  # every task left is another driver's, or a search is ready
             done, _ = cf.wait(
@@ -326,6 +428,8 @@ class Runner:
                         continue
                 except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
                     result = Result(key=key, outcome=ERROR, message=f"{type(exc).__name__}: {exc}")
+                if key in speculated:
+                    self.stats.speculated += 1
                 self._record(tasks[key], result)
                 resolve(key, result)
             if broken:
@@ -444,4 +548,13 @@ class Runner:
             self._requeue_after_restart(in_flight, queue, order)
 
 
-__all__ = ["DEFAULT_TIMEOUT_S", "LEASE_POLL_S", "MAX_WORKER_DEATHS", "RunStats", "Runner", "Search"]
+__all__ = [
+    "DEFAULT_TIMEOUT_S",
+    "LEASE_POLL_S",
+    "MAX_WORKER_DEATHS",
+    "SPECULATION_LOOKAHEAD",
+    "Batch",
+    "RunStats",
+    "Runner",
+    "Search",
+]
