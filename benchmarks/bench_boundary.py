@@ -9,6 +9,9 @@ A. **The paper's map** (section 4.3, Figure 10): slopes 0 to 20 deg by 0.5 deg, 
    to 15 m/s, resolution 1 mm/s, the adaptive gear at 1.5 m/s descent, the default executor
    (local processes, one per core), a fresh results store, start-up included. Targets: at most
    10 s and at most 1000 landings.
+A'. **The least any search lands**: the scan points and both lattice neighbours of every
+   transition A resolved, from A's store: no search that keeps the scan and the resolution
+   lands fewer, so their worker time over the workers bounds the map's wall time from below.
 P. **Where a landing's time goes**: a seeded sample of A's landings, landed again in this
    process with the sweep's own code (:func:`uavland.sweep.landing.simulate_landing`), by
    piece: set-up, stepping, stop checks, the trajectory, the result. Target: everything but
