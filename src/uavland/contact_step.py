@@ -70,9 +70,16 @@ SUBSTEP_RATE = 0.25
 #: transient's sub-steps, h omega = SUBSTEP_RATE / ELASTIC_WEIGHT = 0.1, where the midpoint
 #: rule's phase error per sub-step, (h omega)^2 / 12, is below 1e-3 [-].
 ELASTIC_WEIGHT = 2.5
-#: After the touchdown transient: sub-steps of at most this / rate [-]. 2 is where the
-#: midpoint rule damps a decaying mode completely in one sub-step (amplification 0).
-SETTLED_SUBSTEP_RATE = 0.5
+#: After the touchdown transient: sub-steps of at most this / rate [-]. The midpoint rule
+#: then follows a decaying mode to 2 % per sub-step ((1 - x/2) / (1 + x/2) = 0.538 against
+#: exp(-x) = 0.549 at x = 0.6), a mode the transient has already damped to exp(-8) of its
+#: jump, and an oscillation (h omega <= 0.24) to a phase error below 0.5 % per sub-step (2 is
+#: where a decaying mode is damped completely in one sub-step, amplification 0). The paper's
+#: UAV standing has a fastest rate D g_n = 5776 /s, so one sub-step a step at the default dt
+#: (dt rate = 0.578), where 0.5 gave it two: the convergence study's figures at the default
+#: step moved by at most 0.0003 deg in roll, 0.004 mm/s in speed and 0.0005 J in the energy
+#: balance error, and no verdict changed (``benchmarks/bench_dt.py``, docs/convergence.rst).
+SETTLED_SUBSTEP_RATE = 0.6
 #: The touchdown transient lasts this many fast time constants 1 / rate of the footpad
 #: (exp(-8) = 3e-4 of the initial velocity jump is left) [-].
 TRANSIENT_TIME_CONSTANTS = 8.0

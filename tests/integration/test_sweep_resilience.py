@@ -148,8 +148,18 @@ def test_a_killed_driver_resumes_to_the_same_table(tmp_path: Path) -> None:
     assert again.returncode == 0, again.stderr
     resumed = json.loads(again.stdout)
     assert _table(again.stdout) == _table(done.stdout)
-    assert resumed["run"]["reused"] >= partial
-    assert resumed["run"]["reused"] + resumed["run"]["ran"] == total
+    # Each run asked the same tasks once: run, run ahead on speculation, or reused. Beyond
+    # them, each may have run a few speculative tasks its search never asked (timing decides
+    # which); the tasks asked are in both stores.
+    full = json.loads(done.stdout)["run"]
+
+    def asked(run: dict) -> int:
+        return run["ran"] - run["speculated"] + run["speculated_used"] + run["reused"]
+
+    assert asked(resumed["run"]) == asked(full)
+    assert asked(full) <= total <= asked(full) + full["speculated"]
     with ResultStore(db) as a, ResultStore(full_db) as b:
-        assert sorted(a.keys()) == sorted(b.keys())  # every key exactly once (primary key)
-        assert len(a) == len(b) == total
+        # nothing the killed run stored ran again: every run added a row
+        assert len(a) == partial + resumed["run"]["ran"]
+        assert len(b) == total
+        assert len(set(a.keys()) & set(b.keys())) >= asked(full)
