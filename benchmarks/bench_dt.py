@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 
 import uavland as ul
+from uavland import contact_step
 from uavland.calibration import boundary_at_slope
 from uavland.constants import DEFAULT_DT
 from uavland.errors import StableStepWarning
@@ -355,6 +356,14 @@ def main(argv: list[str] | None = None) -> int:
         help="friction: mu_s = mu_m = MU (0: frictionless) instead of the paper's (a diagnosis; "
         "not with --write-docs)",
     )
+    ap.add_argument(
+        "--substeps",
+        type=float,
+        default=None,
+        help="contact sub-steps F times finer than the engine's rule at every dt (its "
+        "SUBSTEP_RATE and SETTLED_SUBSTEP_RATE divided by F; a diagnosis of the convergence in "
+        "the sub-step; not with --write-docs)",
+    )
     ap.add_argument("--write-docs", action="store_true")
     ap.add_argument("--json", action="store_true")
     ap.add_argument(
@@ -393,6 +402,14 @@ def main(argv: list[str] | None = None) -> int:
         PHYSICS = dataclasses.replace(
             PHYSICS, friction=dataclasses.replace(PHYSICS.friction, mu_s=args.mu, mu_m=args.mu)
         )
+    if args.substeps is not None:
+        if args.write_docs:
+            ap.error("--substeps is a diagnosis: the docs' table is the engine's own rule")
+        if not (math.isfinite(args.substeps) and args.substeps >= 1.0):
+            ap.error(f"--substeps must be >= 1, got {args.substeps}")
+        # read by every Simulation built after this (uavland.simulation, at construction)
+        contact_step.SUBSTEP_RATE /= args.substeps
+        contact_step.SETTLED_SUBSTEP_RATE /= args.substeps
     machine, vers = machine_info(), versions()
     for line in header_lines(machine, vers):
         print(line, flush=True)
