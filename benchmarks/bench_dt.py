@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 import uavland as ul
-from uavland import contact_step
+from uavland import contact_step, simulation
 from uavland.calibration import boundary_at_slope
 from uavland.constants import DEFAULT_DT
 from uavland.errors import StableStepWarning
@@ -364,6 +364,12 @@ def main(argv: list[str] | None = None) -> int:
         "SUBSTEP_RATE and SETTLED_SUBSTEP_RATE divided by F; a diagnosis of the convergence in "
         "the sub-step; not with --write-docs)",
     )
+    ap.add_argument(
+        "--refresh-every-step",
+        action="store_true",
+        help="the footpads' Delassus matrix refreshed at every step instead of every "
+        "EFFECTIVE_MASS_REFRESH_S when a joint moved (a diagnosis; not with --write-docs)",
+    )
     ap.add_argument("--write-docs", action="store_true")
     ap.add_argument("--json", action="store_true")
     ap.add_argument(
@@ -410,6 +416,12 @@ def main(argv: list[str] | None = None) -> int:
         # read by every Simulation built after this (uavland.simulation, at construction)
         contact_step.SUBSTEP_RATE /= args.substeps
         contact_step.SETTLED_SUBSTEP_RATE /= args.substeps
+    if args.refresh_every_step:
+        if args.write_docs:
+            ap.error("--refresh-every-step is a diagnosis: the docs' table is the engine's own")
+        # read by every run (uavland.simulation.Simulation.run): a refresh at every step
+        simulation.EFFECTIVE_MASS_REFRESH_S = 0.0
+        simulation.REFRESH_ANGLE_TOLERANCE_RAD = 0.0
     machine, vers = machine_info(), versions()
     for line in header_lines(machine, vers):
         print(line, flush=True)
