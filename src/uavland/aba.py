@@ -544,6 +544,55 @@ def advance(
 
 
 @nb.njit(cache=True, error_model="numpy")
+def advance_watched(
+    state: NDArray[np.float64],
+    a: NDArray[np.float64],
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    n: int,
+    first: int,
+    every: int,
+    reference: NDArray[np.float64],
+    have_reference: bool,
+    tolerance: float,
+    proximity: float,
+) -> tuple[int, int]:
+    """:func:`advance` n steps, stopping at the first refresh of the effective masses due.
+
+    A refresh is asked after ``first`` steps and every ``every`` steps after it, as the run's
+    loop asks it (a footpad within ``proximity`` [m] of the ground, and a joint or the base
+    turned by more than ``tolerance`` [rad] since ``reference``, or no ``reference`` yet:
+    :func:`uavland.kernel.moved`); the refresh itself is the caller's. A boundary at the n-th
+    step is left to the caller too. So the caller's loop turns once per refresh, not once per
+    refresh period.
+
+    Returns:
+        (steps taken, the steps of a failed :func:`advance` or 0: its status is then in the
+        energy slot ``E_STATUS``).
+    """
+    nq = ints[Header.NQ]
+    q = state[:nq]
+    energy = work[ints[Header.W_ENERGY] : ints[Header.W_ENERGY] + ENERGY_WIDTH]
+    done = 0
+    chunk = first
+    while done < n:
+        m = chunk if chunk < n - done else n - done
+        failed = advance(state, a, ints, reals, work, m)
+        if failed:
+            return done + failed, failed
+        done += m
+        if done >= n:
+            break
+        if energy[Energy.MAX_DEPTH] > -proximity and (
+            not have_reference or kernel.moved(q, reference, tolerance)
+        ):
+            return done, 0
+        chunk = every
+    return done, 0
+
+
+@nb.njit(cache=True, error_model="numpy")
 def advance_logged(
     state: NDArray[np.float64],
     a: NDArray[np.float64],

@@ -44,6 +44,7 @@ from numpy.typing import ArrayLike, NDArray
 from uavland import _jitcache, contact_step, kernel
 from uavland.aba import advance as compiled_advance
 from uavland.aba import advance_logged as compiled_advance_logged
+from uavland.aba import advance_watched as compiled_advance_watched
 from uavland.aba import compute as compiled_compute
 from uavland.aba import spatial_accelerations
 from uavland.constants import DEFAULT_DT, STANDARD_GRAVITY
@@ -1413,7 +1414,32 @@ class Simulation:
                     break
                 continue
             started = time.perf_counter()
-            if compiled:
+            span = min(next_log, next_control) - k
+            if compiled and block == next_refresh - k and span > block:
+                # up to the next log or control call in one compiled call, which asks the
+                # refreshes due on the way and stops at the first (the loop then refreshes)
+                taken, failed = compiled_advance_watched(
+                    packed,
+                    a,
+                    ints,
+                    reals,
+                    work,
+                    span,
+                    block,
+                    refresh_every,
+                    refreshed_at if refreshed_at is not None else q,
+                    refreshed_at is not None,
+                    refresh_tolerance,
+                    CONTACT_PROXIMITY_M,
+                )
+                k += taken
+                if failed:
+                    status = int(energy[status_slot])
+                elif taken < span:
+                    next_refresh = k  # due here: the refresh above, at the next turn
+                else:  # the boundaries passed on the way were not due: the next one
+                    next_refresh += refresh_every * -(-(k - next_refresh) // refresh_every)
+            elif compiled:
                 failed = compiled_advance(packed, a, ints, reals, work, block)
                 status = int(energy[status_slot]) if failed else kernel.STATUS_OK
                 k += failed if failed else block
