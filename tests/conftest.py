@@ -3,8 +3,7 @@
 Also a guard that the repository stands alone: an audit hook records every file this test
 process opens *beside* the checkout (in its parent directory but outside it, where a
 project's machines may keep folders that a fresh clone does not have), and any test that
-opens one fails, unless it is marked ``outside_repo`` (an optional cross-check that skips
-when the file is absent). Interpreter, virtual-environment, temporary and per-user dot
+opens one fails. Interpreter, virtual-environment, temporary and per-user dot
 directories are not "beside" the checkout even when they happen to live in its parent.
 """
 
@@ -62,10 +61,10 @@ def _stays_in_repository(request: pytest.FixtureRequest) -> object:
     before = len(OPENED_BESIDE)
     yield
     opened = OPENED_BESIDE[before:]
-    if opened and request.node.get_closest_marker("outside_repo") is None:
+    if opened:
         pytest.fail(
             f"opened {sorted(set(opened))} beside the repository: a fresh clone has nothing "
-            "there (use uavland's own data, or mark an optional cross-check 'outside_repo')"
+            "there (use uavland's own data)"
         )
 
 

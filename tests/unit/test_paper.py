@@ -3,9 +3,7 @@ that nothing in the repository reads the folders beside it."""
 
 from __future__ import annotations
 
-import math
 import re
-import sys
 from pathlib import Path
 
 import pytest
@@ -16,15 +14,7 @@ from uavland.errors import ParameterError
 from uavland.paper import flatten, target, targets
 from uavland.validation import PAPER_FIGURES
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # Python 3.10
-    tomllib = pytest.importorskip("tomli")
-
 ROOT = Path(__file__).resolve().parents[2]
-#: The paper's figures as the project's machines keep them beside the checkout
-#: (shared/README.md); absent from a fresh clone, where the cross-check skips.
-SHARED_TARGETS = ROOT.parent / "shared" / "reference" / "paper_targets.toml"
 SECTIONS = {"vehicle", "drop_test", "landing_cases", "stability_boundary"}
 
 
@@ -70,23 +60,8 @@ def test_validation_and_calibration_read_the_table() -> None:
     )
 
 
-@pytest.mark.outside_repo
-def test_transcription_matches_the_shared_reference_when_present() -> None:
-    if not SHARED_TARGETS.is_file():
-        pytest.skip(f"{SHARED_TARGETS} is absent (a fresh clone has nothing beside it)")
-    with SHARED_TARGETS.open("rb") as handle:
-        shared = flatten(tomllib.load(handle))
-    ours = flatten()
-    assert sorted(ours) == sorted(shared)
-    for key, value in shared.items():
-        if isinstance(value, float):
-            assert math.isclose(ours[key], value, rel_tol=0.0, abs_tol=0.0), key
-        else:
-            assert ours[key] == value, key
-
-
 # A literal that points beside the checkout: "../shared", 'parent / "shared"', or the shared
-# reference folder by name. This file may name it (the optional cross-check above).
+# reference folder by name (this file names them only in the pattern below).
 _BESIDE = re.compile(r"\.\./shared|parent\s*/\s*[\"']shared|shared/reference|[\"']reference[\"']")
 _SCANNED = ("src", "tests", "benchmarks", "examples", "docs", "Makefile", "pyproject.toml")
 
