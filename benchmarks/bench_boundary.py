@@ -61,15 +61,14 @@ from uavland.sweep import (  # noqa: E402
     stability_boundary,
 )
 from uavland.sweep.boundary import (  # noqa: E402
-    MAP_SCAN_MPS,
     SearchSpec,
+    default_scan,
+    map_scans,
     map_search,
     prototype_task,
-    scan_points,
     slopes_from_spec,
 )
 from uavland.sweep.landing import simulate_landing  # noqa: E402
-from uavland.sweep.lattice import MAP_MIN_SLOPES, SCAN_MPS  # noqa: E402
 from uavland.sweep.progress import Progress  # noqa: E402
 from uavland.sweep.tasks import FunctionTask, LandingTask  # noqa: E402
 
@@ -140,20 +139,15 @@ def floor(slopes: list[float], db: Path, workers: int) -> dict[str, Any]:
     1 mm/s resolution lands fewer. Their worker time, from A's store, over the workers, is a
     lower bound of the map's wall time with this engine and these certificates.
     """
-    staggered = len(slopes) >= MAP_MIN_SLOPES  # as stability_boundary chooses
-    spec = SearchSpec(scan=MAP_SCAN_MPS if staggered else SCAN_MPS, vz=LandingSpec().vz)
-    lo, hi = spec.indices()
-    step = spec.scan_step
+    spec = SearchSpec(scan=default_scan(len(slopes)), vz=LandingSpec().vz)  # as the map's
     with ResultStore(db) as store:
         rows = [r for r in store.rows() if r.result.metrics.get("steps")]
     by_slope: dict[float, dict[int, Any]] = {}
     for r in rows:
         by_slope.setdefault(r.slope_deg, {})[round(r.vy_mps / spec.resolution)] = r.result
     must: list[Any] = []
-    for i, slope in enumerate(slopes):
+    for slope, (scan, _) in zip(slopes, map_scans(slopes, spec), strict=True):
         landed = by_slope.get(slope, {})
-        offset = step // 2 if staggered and i % 2 else 0
-        scan, _ = scan_points(lo, hi, step, spec.excluded_index(slope), offset)
         keep = {k for k in scan if k in landed}
         order = sorted(landed)
         for a, b in zip(order, order[1:], strict=False):

@@ -544,6 +544,26 @@ def advance(
 
 
 @nb.njit(cache=True, error_model="numpy")
+def refresh_due(
+    q: NDArray[np.float64],
+    ints: NDArray[np.int64],
+    work: NDArray[np.float64],
+    reference: NDArray[np.float64],
+    have_reference: bool,
+    tolerance: float,
+    proximity: float,
+) -> bool:
+    """Whether the run refreshes the effective masses now.
+
+    A footpad is within ``proximity`` [m] of the ground (the step's deepest footpad), and a
+    joint or the base turned by more than ``tolerance`` [rad] since ``reference``
+    (:func:`uavland.kernel.moved`), or there is no reference yet.
+    """
+    depth = work[ints[Header.W_ENERGY] + Energy.MAX_DEPTH]
+    return depth > -proximity and (not have_reference or kernel.moved(q, reference, tolerance))
+
+
+@nb.njit(cache=True, error_model="numpy")
 def advance_watched(
     state: NDArray[np.float64],
     a: NDArray[np.float64],
@@ -561,9 +581,7 @@ def advance_watched(
     """:func:`advance` n steps, stopping at the first refresh of the effective masses due.
 
     A refresh is asked after ``first`` steps and every ``every`` steps after it, as the run's
-    loop asks it (a footpad within ``proximity`` [m] of the ground, and a joint or the base
-    turned by more than ``tolerance`` [rad] since ``reference``, or no ``reference`` yet:
-    :func:`uavland.kernel.moved`); the refresh itself is the caller's. A boundary at the n-th
+    loop asks it (:func:`refresh_due`); the refresh itself is the caller's. A boundary at the n-th
     step is left to the caller too. So the caller's loop turns once per refresh, not once per
     refresh period.
 
@@ -571,9 +589,7 @@ def advance_watched(
         (steps taken, the steps of a failed :func:`advance` or 0: its status is then in the
         energy slot ``E_STATUS``).
     """
-    nq = ints[Header.NQ]
-    q = state[:nq]
-    energy = work[ints[Header.W_ENERGY] : ints[Header.W_ENERGY] + ENERGY_WIDTH]
+    q = state[: ints[Header.NQ]]
     done = 0
     chunk = first
     while done < n:
@@ -584,9 +600,7 @@ def advance_watched(
         done += m
         if done >= n:
             break
-        if energy[Energy.MAX_DEPTH] > -proximity and (
-            not have_reference or kernel.moved(q, reference, tolerance)
-        ):
+        if refresh_due(q, ints, work, reference, have_reference, tolerance, proximity):
             return done, 0
         chunk = every
     return done, 0

@@ -46,7 +46,7 @@ from uavland.aba import advance as compiled_advance
 from uavland.aba import advance_logged as compiled_advance_logged
 from uavland.aba import advance_watched as compiled_advance_watched
 from uavland.aba import compute as compiled_compute
-from uavland.aba import spatial_accelerations
+from uavland.aba import refresh_due, spatial_accelerations
 from uavland.constants import DEFAULT_DT, STANDARD_GRAVITY
 from uavland.errors import (
     ContactError,
@@ -1345,8 +1345,14 @@ class Simulation:
                     reason = "settled"
                     break
             if k >= next_refresh:
-                if energy[max_depth] > -CONTACT_PROXIMITY_M and (
-                    refreshed_at is None or kernel.moved(q, refreshed_at, refresh_tolerance)
+                if refresh_due(
+                    q,
+                    ints,
+                    work,
+                    refreshed_at if refreshed_at is not None else q,
+                    refreshed_at is not None,
+                    refresh_tolerance,
+                    CONTACT_PROXIMITY_M,
                 ):
                     started = time.perf_counter()
                     self.refresh_effective_masses(q)

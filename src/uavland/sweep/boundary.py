@@ -219,6 +219,39 @@ def scan_points(
     return {i for i in scan if i not in settled}, settled
 
 
+def map_scans(
+    slopes_deg: Sequence[float], spec: SearchSpec, stagger: bool | None = None
+) -> list[tuple[set[int], dict[int, str]]]:
+    """The safety scan of every slope of a map: :func:`scan_points` of each, in order.
+
+    ``stagger`` (default: on for :data:`~uavland.sweep.lattice.MAP_MIN_SLOPES` slopes or
+    more) shifts every other slope's scan by half a step.
+    """
+    if stagger is None:
+        stagger = len(slopes_deg) >= MAP_MIN_SLOPES
+    lo, hi = spec.indices()
+    return [
+        scan_points(
+            lo,
+            hi,
+            spec.scan_step,
+            spec.excluded_index(s),
+            spec.scan_step // 2 if stagger and i % 2 else 0,
+        )
+        for i, s in enumerate(slopes_deg)
+    ]
+
+
+def default_scan(n_slopes: int) -> float:
+    """The safety scan step [m/s] of a search over ``n_slopes`` slopes.
+
+    The staggered :data:`~uavland.sweep.lattice.MAP_SCAN_MPS` for a map,
+    :data:`~uavland.landing.SCAN_MPS` for fewer than
+    :data:`~uavland.sweep.lattice.MAP_MIN_SLOPES` slopes.
+    """
+    return MAP_SCAN_MPS if n_slopes >= MAP_MIN_SLOPES else SCAN_MPS
+
+
 def _stable(outcome: str) -> bool:
     return outcome == STABLE
 
@@ -376,15 +409,10 @@ def map_search(
     search of :func:`slope_search` run on every slope, with the island propagation).
     """
     n = len(slopes_deg)
-    lo, hi = spec.indices()
     excluded = [spec.excluded_index(s) for s in slopes_deg]
     known: list[dict[int, str]] = []
     asks: dict[int, set[int]] = {}
-    if stagger is None:
-        stagger = n >= MAP_MIN_SLOPES
-    for i in range(n):
-        offset = spec.scan_step // 2 if stagger and i % 2 else 0
-        todo, settled = scan_points(lo, hi, spec.scan_step, excluded[i], offset)
+    for i, (todo, settled) in enumerate(map_scans(slopes_deg, spec, stagger)):
         known.append(dict(settled))
         asks[i] = todo
     tiers = [_tier(i, n) for i in range(n)]
@@ -539,7 +567,7 @@ def stability_boundary(
     spec, options, _ = resolve("stability_boundary", spec, options, deprecated)
     slopes = slope_list(slopes_deg)
     if scan is None:
-        scan = MAP_SCAN_MPS if len(slopes) >= MAP_MIN_SLOPES else SCAN_MPS
+        scan = default_scan(len(slopes))
     search = SearchSpec(
         vy_range=vy_range,
         resolution=resolution,
@@ -581,6 +609,8 @@ def _settings(
 
 
 __all__ = [
+    "default_scan",
+    "map_scans",
     "EXCLUDED",
     "PAPER_SLOPES_DEG",
     "RESOLUTION_MPS",
