@@ -365,10 +365,13 @@ def main(argv: list[str] | None = None) -> int:
         "the sub-step; not with --write-docs)",
     )
     ap.add_argument(
-        "--refresh-every-step",
-        action="store_true",
-        help="the footpads' Delassus matrix refreshed at every step instead of every "
-        "EFFECTIVE_MASS_REFRESH_S when a joint moved (a diagnosis; not with --write-docs)",
+        "--delassus-tolerance",
+        type=float,
+        default=None,
+        metavar="RAD",
+        help="recompute the footpads' Delassus matrix once a joint turned by RAD instead of "
+        "the engine's DELASSUS_ANGLE_TOLERANCE_RAD (0: at every step; a diagnosis; not with "
+        "--write-docs)",
     )
     ap.add_argument("--write-docs", action="store_true")
     ap.add_argument("--json", action="store_true")
@@ -416,12 +419,13 @@ def main(argv: list[str] | None = None) -> int:
         # read by every Simulation built after this (uavland.simulation, at construction)
         contact_step.SUBSTEP_RATE /= args.substeps
         contact_step.SETTLED_SUBSTEP_RATE /= args.substeps
-    if args.refresh_every_step:
+    if args.delassus_tolerance is not None:
         if args.write_docs:
-            ap.error("--refresh-every-step is a diagnosis: the docs' table is the engine's own")
-        # read by every run (uavland.simulation.Simulation.run): a refresh at every step
-        simulation.EFFECTIVE_MASS_REFRESH_S = 0.0
-        simulation.REFRESH_ANGLE_TOLERANCE_RAD = 0.0
+            ap.error("--delassus-tolerance is a diagnosis: the docs' table is the engine's own")
+        if not args.delassus_tolerance >= 0.0:
+            ap.error(f"--delassus-tolerance must be >= 0, got {args.delassus_tolerance}")
+        # read by every Simulation built after this (uavland.simulation, at construction)
+        simulation.DELASSUS_ANGLE_TOLERANCE_RAD = args.delassus_tolerance
     machine, vers = machine_info(), versions()
     for line in header_lines(machine, vers):
         print(line, flush=True)

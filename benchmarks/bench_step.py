@@ -24,7 +24,7 @@ c. MuJoCo's ``mj_step`` on the same vehicle (the URDF converted by MuJoCo, then 
 Targets (issue 15, which added the contacts' sub-steps): uavland's full step <= 1.2 x the lone
 ``pin.aba`` call and <= 0.5 x MuJoCo's ``mj_step``. A miss is reported (exit code 0) unless
 ``--strict``. A profile of the step by pieces (the compiled block, its ABA, one step's stages
-as separate calls, numba's dispatch, the effective-mass refresh, ``run``'s bookkeeping) says
+as separate calls, numba's dispatch, the Delassus matrix, ``run``'s bookkeeping) says
 where the time goes.
 """
 
@@ -48,10 +48,8 @@ import pinocchio as pin
 import uavland as ul
 from uavland import aba as compiled
 from uavland import kernel
-from uavland.layout import ContactOut, Energy, Header
+from uavland.layout import Energy, Header
 from uavland.simulation import (
-    CONTACT_PROXIMITY_M,
-    EFFECTIVE_MASS_REFRESH_S,
     Simulation,
     State,
 )
@@ -351,12 +349,14 @@ def time_run(sim: Simulation, q0: np.ndarray, n: int) -> tuple[float, dict[str, 
     """b. us per step of Simulation.run from the touching configuration (wall_time_s / steps)."""
     tr = sim.run(State(0.0, q0, np.zeros(0)), n * sim.dt, log_rate=LOG_RATE_HZ)
     steps = int(tr.meta["steps"])
+    ints, _, work = sim.engine_arrays().arrays
     active = np.asarray(tr.contact_active)
     return tr.meta["wall_time_s"] / steps * 1e6, {
         "steps": steps,
         "contacts_active_at_end": int(active[-1].sum()),
         "min_contacts_active_in_logs": int(active.sum(axis=1).min()),
         "final_max_abs_v": float(np.max(np.abs(tr.v[-1]))),
+        "delassus_computed": compiled.delassus_count(ints, work),
     }
 
 
@@ -390,6 +390,13 @@ def _aba_loop(q, v, tau, a, ints, reals, work, n):  # type: ignore[no-untyped-de
 
 
 @nb.njit(cache=False)
+def _delassus_loop(ints, reals, work, n):  # type: ignore[no-untyped-def]
+    """n compiled Delassus matrices in a compiled loop (after an ABA call)."""
+    for _ in range(n):
+        compiled.delassus(ints, reals, work)
+
+
+@nb.njit(cache=False)
 def _noop6(state, a, ints, reals, work, flag):  # type: ignore[no-untyped-def]
     """Same arguments as uavland.aba.compute, no work: the cost of crossing into numba."""
     return 0
@@ -403,10 +410,10 @@ def _compute_loop(state, a, ints, reals, work, n):  # type: ignore[no-untyped-de
 
 
 def profile_pieces(
-    sim: Simulation, q: np.ndarray, v: np.ndarray, n: int, log_every: int, refresh_every: int
+    sim: Simulation, q: np.ndarray, v: np.ndarray, n: int, log_every: int
 ) -> dict[str, float]:
     """us per call of each piece of run()'s step (on copies; nothing is kept)."""
-    model, data = sim.model, sim.data
+    model = sim.model
     ints, reals, work = sim.engine_arrays().arrays
     out: dict[str, float] = {}
     # The compiled path: n steps in one call, from the standing state.
@@ -447,38 +454,10 @@ def profile_pieces(
     for _ in range(n):
         noop(packed, acc, ints, reals, work, False)
     out["numba_dispatch_6_args"] = (time.perf_counter() - t0) / n * 1e6
-    qq = q.copy()
-
-    # The pieces below use simulation internals beyond the brief's; each is skipped (and
-    # counted as zero) if a refactoring renamed what it needs.
-    nr = max(100, n // 10)
-    refresh = getattr(sim, "refresh_effective_masses", None)
-    if refresh is not None:
-        t0 = time.perf_counter()
-        for _ in range(nr):
-            refresh(qq)
-        out["refresh_effective_masses_call"] = (time.perf_counter() - t0) / nr * 1e6
-
+    _delassus_loop(ints, reals, work, 10)  # after the ABA calls above: their factorization
     t0 = time.perf_counter()
-    for _ in range(nr):
-        pin.computeMinverse(model, data, qq)
-    out["refresh.computeMinverse"] = (time.perf_counter() - t0) / nr * 1e6
-
-    pts, jac = getattr(sim, "_contact_points", None), getattr(sim, "_jac", None)
-    if hasattr(kernel, "point_jacobians") and pts is not None and jac is not None:
-        t0 = time.perf_counter()
-        for _ in range(nr):
-            kernel.point_jacobians(ints, reals, work, pts, jac)
-        out["refresh.point_jacobians"] = (time.perf_counter() - t0) / nr * 1e6
-
-    cout = getattr(sim, "_cout", None)
-    if cout is not None:
-        depth = ContactOut.DEPTH
-        t0 = time.perf_counter()
-        for _ in range(nr):
-            bool(np.any(cout[:, depth] > -CONTACT_PROXIMITY_M))
-        out["proximity_test_call"] = (time.perf_counter() - t0) / nr * 1e6
-
+    _delassus_loop(ints, reals, work, n)
+    out["compiled_delassus"] = (time.perf_counter() - t0) / n * 1e6
     return out
 
 
@@ -516,7 +495,6 @@ def main(argv: list[str] | None = None) -> int:
     kernel.kinematics(q_st, v_st, *engine.arrays)
     kernel.stage_forces(q_st, v_st, tau_st, *engine.arrays, False)  # standing tau
     log_every = max(1, int(round(1.0 / (LOG_RATE_HZ * dt))))
-    refresh_every = max(1, int(round(EFFECTIVE_MASS_REFRESH_S / dt)))
     checks: dict[str, Any] = {
         "uavland": {
             "nv": int(sim.model.nv),
@@ -569,7 +547,7 @@ def main(argv: list[str] | None = None) -> int:
                 got[b], mj_state = time_mujoco(mjs[b], n)
                 mj_states.setdefault(b, []).append(mj_state)
         gc.collect()
-        p = profile_pieces(sim, q_st, v_st, n_piece, log_every, refresh_every)
+        p = profile_pieces(sim, q_st, v_st, n_piece, log_every)
         nstep = time_mujoco_nstep(mj, n) if mj is not None else float("nan")
         if rnd == 0:
             continue
@@ -623,8 +601,9 @@ def main(argv: list[str] | None = None) -> int:
         "compiled_aba": pm["compiled_aba"],
         "stages_less_aba": pm["compiled_compute"] - pm["compiled_aba"],
         "update_and_block": pm["compiled_advance"] - pm["compiled_compute"],
-        "refresh_amortised": pm.get("refresh_effective_masses_call", 0.0) / refresh_every,
-        "proximity_test_amortised": pm.get("proximity_test_call", 0.0) / refresh_every,
+        "delassus_amortised": pm["compiled_delassus"]
+        * run_info["delassus_computed"]
+        / run_info["steps"],
     }
     accounted = sum(profile.values())
     profile["unattributed"] = med["run"] - accounted
@@ -659,7 +638,8 @@ def main(argv: list[str] | None = None) -> int:
     lines.append(
         f"run(): {run_info.get('contacts_active_at_end')} contacts active at the end "
         f"(min {run_info.get('min_contacts_active_in_logs')} over the logged samples), "
-        f"log_rate {LOG_RATE_HZ:g} Hz, effective-mass refresh every {refresh_every} steps"
+        f"log_rate {LOG_RATE_HZ:g} Hz, the Delassus matrix computed at "
+        f"{run_info['delassus_computed']} of its {run_info['steps']} steps"
     )
     lines.append(
         "standing base height: uavland "
@@ -711,12 +691,6 @@ def main(argv: list[str] | None = None) -> int:
             f"{label:<30}{t['ratio']:>8.2f}{r['of_minima'] if r else float('nan'):>11.2f}"
             f"{'<= ' + format(t['target'], 'g'):>9}  {t['verdict']}{extra}"
         )
-    refresh_detail = (
-        f"{pm.get('refresh_effective_masses_call', math.nan):.1f} us per call: computeMinverse "
-        + (f"{pm['refresh.computeMinverse']:.1f}")
-    )
-    if "refresh.point_jacobians" in pm:
-        refresh_detail += f", point_jacobians {pm['refresh.point_jacobians']:.1f}"
     rows = [
         ("compiled ABA (uavland.aba.aba_world)", profile["compiled_aba"], ""),
         (
@@ -731,14 +705,10 @@ def main(argv: list[str] | None = None) -> int:
             f"numba dispatch of one call: {pm['numba_dispatch_6_args']:.2f} us",
         ),
         (
-            f"effective-mass refresh, 1 per {refresh_every} steps",
-            profile["refresh_amortised"],
-            refresh_detail,
-        ),
-        (
-            f"proximity test, 1 per {refresh_every} steps",
-            profile["proximity_test_amortised"],
-            f"{pm.get('proximity_test_call', math.nan):.1f} us per call",
+            "the Delassus matrix (uavland.aba.delassus)",
+            profile["delassus_amortised"],
+            f"{pm['compiled_delassus']:.2f} us a call, at {run_info['delassus_computed']} of "
+            f"{run_info['steps']} steps",
         ),
         ("unattributed (logging, block calls, noise)", profile["unattributed"], ""),
         ("= run() measured", profile["run_measured"], ""),
@@ -771,7 +741,6 @@ def main(argv: list[str] | None = None) -> int:
                 "steps_per_block": n,
                 "repeats": args.repeats,
                 "log_rate_hz": LOG_RATE_HZ,
-                "refresh_every_steps": refresh_every,
                 "us_per_step": times,
                 "ratios": ratios,
                 "targets": targets,

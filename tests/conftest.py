@@ -104,6 +104,24 @@ def paper_vehicle() -> Vehicle:
 def every_joint_vehicle() -> Vehicle:
     """A free-flying trunk and a tree of every joint kind the kernel takes, one foot.
 
+    See :func:`_every_joint_vehicle`.
+    """
+    return _every_joint_vehicle(branch_feet=False)
+
+
+@pytest.fixture(scope="session")
+def every_joint_three_feet_vehicle() -> Vehicle:
+    """The same tree with three feet: at the end of each branch and halfway down the second.
+
+    The second branch's two feet share two joints, so their Delassus block has terms from
+    joints below the root.
+    """
+    return _every_joint_vehicle(branch_feet=True)
+
+
+def _every_joint_vehicle(branch_feet: bool) -> Vehicle:
+    """A free-flying trunk and a tree of every joint kind the kernel takes.
+
     Revolute and prismatic joints about coordinate axes and unaligned ones, rotated and
     unrotated placements, random inertias, and a second branch off the trunk.
     """
@@ -127,15 +145,23 @@ def every_joint_vehicle() -> Vehicle:
         pin.JointModelPrismaticUnaligned(*(np.array([1.0, 2.0, -0.5]) / np.sqrt(5.25))),
     ]
     parent = root
+    ends = []
     for i, joint in enumerate(joints):
         placement = pin.SE3.Random() if i % 2 else pin.SE3(np.eye(3), rng.normal(size=3))
         # a second branch off the trunk halfway, so the tree is not a single chain
         jparent = root if i == 4 else parent
         parent = model.addJoint(jparent, joint, placement, f"j{i}")
         model.appendBodyToJoint(parent, inertia(), pin.SE3.Identity())
+        ends.append(parent)
     model.lowerPositionLimit[7:] = -1.0  # [rad or m]
     model.upperPositionLimit[7:] = 1.0
     frame = model.addFrame(
         pin.Frame("foot", parent, 0, pin.SE3(np.eye(3), np.array([0.0, 0.0, -0.1])), pin.OP_FRAME)
     )
-    return Vehicle(model, name="synthetic", footpads=[Footpad("foot", int(frame), 0.02, 1)])
+    feet = [Footpad("foot", int(frame), 0.02, 1)]
+    if branch_feet:
+        for name, joint in (("foot_a", ends[3]), ("foot_b", ends[5])):
+            placement = pin.SE3(np.eye(3), np.array([0.05, 0.0, -0.1]))
+            f = model.addFrame(pin.Frame(name, joint, 0, placement, pin.OP_FRAME))
+            feet.append(Footpad(name, int(f), 0.02, len(feet) + 1))
+    return Vehicle(model, name="synthetic", footpads=feet)

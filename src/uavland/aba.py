@@ -418,6 +418,186 @@ def resolve_contacts(
             A[o6 + r] = A[o6p + r] + S[s0 + r] * qdd
 
 
+def delassus_size(nc: int, nv: int, nq: int) -> int:
+    """Size of the work block ``W_DELASSUS_SCRATCH`` for nc footpads, nv velocities, nq positions.
+
+    The scratch of :func:`delassus`, then the configuration of its last call (nq), a flag (1
+    once there is one) and the number of its calls since :func:`delassus_forget`.
+    """
+    return 3 * nc * nv + 18 * nc + 27 + nq + 2
+
+
+@nb.njit(cache=True, error_model="numpy")
+def delassus_due(
+    q: NDArray[np.float64], ints: NDArray[np.int64], reals: NDArray[np.float64], work: NDArray
+) -> bool:
+    """Whether the step recomputes the Delassus matrix at q (kinematics done).
+
+    A footpad is within ``Param.CONTACT_PROXIMITY`` of the terrain (the step's deepest
+    footpad), and there is no matrix yet or a joint or the base turned by more than
+    ``Param.DELASSUS_TOLERANCE`` since its configuration (:func:`uavland.kernel.moved`).
+    """
+    prm = ints[Header.R_PARAMS]
+    if work[ints[Header.W_ENERGY] + Energy.MAX_DEPTH] <= -reals[prm + Param.CONTACT_PROXIMITY]:
+        return False
+    nq = ints[Header.NQ]
+    ref = ints[Header.W_DELASSUS_SCRATCH] + 3 * ints[Header.N_CONTACTS] * ints[Header.NV]
+    ref += 18 * ints[Header.N_CONTACTS] + 27
+    if work[ref + nq] == 0.0:
+        return True
+    return kernel.moved(q, work[ref : ref + nq], reals[prm + Param.DELASSUS_TOLERANCE])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def delassus_computed(q: NDArray[np.float64], ints: NDArray[np.int64], work: NDArray) -> None:
+    """Record q as the configuration of the Delassus matrix (:func:`delassus_due`)."""
+    nq = ints[Header.NQ]
+    ref = ints[Header.W_DELASSUS_SCRATCH] + 3 * ints[Header.N_CONTACTS] * ints[Header.NV]
+    ref += 18 * ints[Header.N_CONTACTS] + 27
+    for i in range(nq):
+        work[ref + i] = q[i]
+    work[ref + nq] = 1.0
+    work[ref + nq + 1] += 1.0
+
+
+@nb.njit(cache=True, error_model="numpy")
+def delassus_forget(ints: NDArray[np.int64], work: NDArray) -> None:
+    """No Delassus matrix yet: the next :func:`delassus_due` near contact is true."""
+    ref = ints[Header.W_DELASSUS_SCRATCH] + 3 * ints[Header.N_CONTACTS] * ints[Header.NV]
+    ref += 18 * ints[Header.N_CONTACTS] + 27 + ints[Header.NQ]
+    work[ref] = 0.0
+    work[ref + 1] = 0.0
+
+
+def delassus_count(ints: NDArray[np.int64], work: NDArray) -> int:
+    """How many times the steps computed the Delassus matrix since :func:`delassus_forget`."""
+    ref = int(ints[Header.W_DELASSUS_SCRATCH]) + 3 * int(ints[Header.N_CONTACTS] * ints[Header.NV])
+    return int(work[ref + 18 * int(ints[Header.N_CONTACTS]) + 27 + int(ints[Header.NQ]) + 1])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def delassus(
+    ints: NDArray[np.int64],
+    reals: NDArray[np.float64],
+    work: NDArray[np.float64],
+) -> None:
+    """The footpads' Delassus matrix W = J M^-1 J^T from the last :func:`aba_world` call.
+
+    Into ``R_CONTACT_INVERSE_MASS`` (3 nc x 3 nc, row-major), at the configuration of that
+    call, with its inertia (armature and the servos' implicit damping included): the same
+    matrix as ``J computeMinverse J^T``, from the articulated-body factorization (U, D^-1 and
+    the root's Cholesky factor) instead of M^-1. A unit force at a footpad, carried from its
+    body towards the root as the backward pass carries an external force (F <- F - U D^-1
+    S^T F at each joint), gives the row c_j = S_j^T F at each joint j of its path, and H = L^-1
+    S_0^T F at the free-flyer root (D_0 = L L^T). The forward pass then gives
+
+        W_ik = sum over the joints j on both paths of c_ij^T D_j^-1 c_kj + H_i^T H_k,
+
+    the inverse operational-space inertia read off the articulated-body factorization (the
+    response of the forward pass to a unit force, as in Featherstone's Rigid Body Dynamics
+    Algorithms, 2008, for the articulated-body algorithm with external forces). A footpad
+    costs a few 6 x 3 updates per joint of its leg, no M^-1 and no Jacobian: 1.0 us for the
+    paper's UAV against 12.8 us for ``J computeMinverse J^T`` from Python
+    (``benchmarks/bench_step.py``). ``tests/unit/test_aba.py`` checks it against the latter.
+    """
+    nj = ints[Header.N_JOINTS]
+    nv = ints[Header.NV]
+    nc = ints[Header.N_CONTACTS]
+    npt = ints[Header.N_POINTS]
+    parent = ints[ints[Header.I_PARENT] : ints[Header.I_PARENT] + nj]
+    jtype = ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj]
+    idxv = ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj]
+    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
+    ptj = ints[ints[Header.I_POINT_JOINT] : ints[Header.I_POINT_JOINT] + npt]
+    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
+    S = work[ints[Header.W_ABA_S] : ints[Header.W_ABA_S] + 6 * nv]
+    U = work[ints[Header.W_ABA_U] : ints[Header.W_ABA_U] + 6 * nv]
+    dinv = work[ints[Header.W_ABA_DINV] : ints[Header.W_ABA_DINV] + nv]
+    droot = work[ints[Header.W_ABA_DROOT] : ints[Header.W_ABA_DROOT] + 36].reshape(6, 6)
+    base = ints[Header.W_DELASSUS_SCRATCH]
+    crow = work[base : base + 3 * nc * nv]  # c_ij (3 per footpad and velocity coordinate)
+    hroot = work[base + 3 * nc * nv : base + 3 * nc * nv + 18 * nc]  # H (6 x 3 per footpad)
+    G = work[base + 3 * nc * nv + 18 * nc : base + 3 * nc * nv + 18 * nc + 18]  # F (6 x 3)
+    out = reals[
+        ints[Header.R_CONTACT_INVERSE_MASS] : ints[Header.R_CONTACT_INVERSE_MASS] + 9 * nc * nc
+    ]
+    n3 = 3 * nc
+    for k in range(3 * nc * nv):
+        crow[k] = 0.0
+    for k in range(18 * nc):
+        hroot[k] = 0.0
+    for c in range(nc):
+        i = cpt[c]
+        px, py, pz = ppos[3 * i], ppos[3 * i + 1], ppos[3 * i + 2]
+        # unit forces at p, as spatial forces at the world origin (f, p x f); G[3 r + e]
+        for k in range(18):
+            G[k] = 0.0
+        G[0] = 1.0
+        G[4] = 1.0
+        G[8] = 1.0
+        G[12], G[15] = pz, -py  # p x e_x = (0, pz, -py)
+        G[10], G[16] = -pz, px  # p x e_y = (-pz, 0, px)
+        G[11], G[14] = py, -px  # p x e_z = (py, -px, 0)
+        j = ptj[i]
+        while j > 0:
+            iv = idxv[j]
+            if jtype[j] == kernel.J_FREEFLYER:
+                h = hroot[18 * c : 18 * c + 18]
+                for k in range(6):
+                    s0 = 6 * (iv + k)
+                    for e in range(3):
+                        t = 0.0
+                        for r in range(6):
+                            t += S[s0 + r] * G[3 * r + e]
+                        h[3 * k + e] = t
+                for e in range(3):  # forward substitution L H = S^T F
+                    for k in range(6):
+                        t = h[3 * k + e]
+                        for m in range(k):
+                            t -= droot[k, m] * h[3 * m + e]
+                        h[3 * k + e] = t / droot[k, k]
+                break
+            s0 = 6 * iv
+            o = 3 * (c * nv + iv)
+            for e in range(3):
+                t = 0.0
+                for r in range(6):
+                    t += S[s0 + r] * G[3 * r + e]
+                crow[o + e] = t
+                g = t * dinv[iv]
+                for r in range(6):
+                    G[3 * r + e] -= g * U[s0 + r]
+            j = parent[j]
+    w9 = work[base + 3 * nc * nv + 18 * nc + 18 : base + 3 * nc * nv + 18 * nc + 27]  # a block
+    for c in range(nc):
+        hc = hroot[18 * c : 18 * c + 18]
+        jc = ptj[cpt[c]]
+        for d in range(c, nc):
+            hd = hroot[18 * d : 18 * d + 18]
+            for a in range(3):
+                for b in range(3):
+                    t = 0.0
+                    for k in range(6):
+                        t += hc[3 * k + a] * hd[3 * k + b]
+                    w9[3 * a + b] = t
+            # the joints on both paths: c's path, where d's rows are zero off its own path
+            j = jc
+            while j > 0 and jtype[j] != kernel.J_FREEFLYER:
+                iv = idxv[j]
+                oc = 3 * (c * nv + iv)
+                od = 3 * (d * nv + iv)
+                di = dinv[iv]
+                for a in range(3):
+                    ca = crow[oc + a] * di
+                    for b in range(3):
+                        w9[3 * a + b] += ca * crow[od + b]
+                j = parent[j]
+            for a in range(3):
+                for b in range(3):
+                    out[(3 * c + a) * n3 + 3 * d + b] = w9[3 * a + b]
+                    out[(3 * d + b) * n3 + 3 * c + a] = w9[3 * a + b]
+
+
 @nb.njit(cache=True, error_model="numpy")
 def spatial_accelerations(
     qdd: NDArray[np.float64],
@@ -487,6 +667,9 @@ def compute(
     aba_world(q, v, tau, a, ints, reals, work)
     if ints[Header.N_CONTACTS] == 0:
         return kernel.STATUS_OK
+    if delassus_due(q, ints, reals, work):
+        delassus(ints, reals, work)
+        delassus_computed(q, ints, work)
     kernel.foot_accelerations(ints, reals, work)
     if kernel.stage_contacts(ints, reals, work):
         # a += M^-1 J^T (mean contact forces); then the position correction dq = M^-1 J^T c
@@ -541,69 +724,6 @@ def advance(
             energy[Energy.STATUS] = status
             return i + 1
     return 0
-
-
-@nb.njit(cache=True, error_model="numpy")
-def refresh_due(
-    q: NDArray[np.float64],
-    ints: NDArray[np.int64],
-    work: NDArray[np.float64],
-    reference: NDArray[np.float64],
-    have_reference: bool,
-    tolerance: float,
-    proximity: float,
-) -> bool:
-    """Whether the run refreshes the effective masses now.
-
-    A footpad is within ``proximity`` [m] of the ground (the step's deepest footpad), and a
-    joint or the base turned by more than ``tolerance`` [rad] since ``reference``
-    (:func:`uavland.kernel.moved`), or there is no reference yet.
-    """
-    depth = work[ints[Header.W_ENERGY] + Energy.MAX_DEPTH]
-    return depth > -proximity and (not have_reference or kernel.moved(q, reference, tolerance))
-
-
-@nb.njit(cache=True, error_model="numpy")
-def advance_watched(
-    state: NDArray[np.float64],
-    a: NDArray[np.float64],
-    ints: NDArray[np.int64],
-    reals: NDArray[np.float64],
-    work: NDArray[np.float64],
-    n: int,
-    first: int,
-    every: int,
-    reference: NDArray[np.float64],
-    have_reference: bool,
-    tolerance: float,
-    proximity: float,
-) -> tuple[int, int]:
-    """:func:`advance` n steps, stopping at the first refresh of the effective masses due.
-
-    A refresh is asked after ``first`` steps and every ``every`` steps after it, as the run's
-    loop asks it (:func:`refresh_due`); the refresh itself is the caller's. A boundary at the n-th
-    step is left to the caller too. So the caller's loop turns once per refresh, not once per
-    refresh period.
-
-    Returns:
-        (steps taken, the steps of a failed :func:`advance` or 0: its status is then in the
-        energy slot ``E_STATUS``).
-    """
-    q = state[: ints[Header.NQ]]
-    done = 0
-    chunk = first
-    while done < n:
-        m = chunk if chunk < n - done else n - done
-        failed = advance(state, a, ints, reals, work, m)
-        if failed:
-            return done + failed, failed
-        done += m
-        if done >= n:
-            break
-        if refresh_due(q, ints, work, reference, have_reference, tolerance, proximity):
-            return done, 0
-        chunk = every
-    return done, 0
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -14,9 +14,10 @@ contact-space dynamics of every footpad over the step,
 
 where p and w are the footpad centre's position and velocity, a_f its acceleration without
 contact forces (from the articulated-body algorithm at the step's start: gravity, absorbers,
-servos, velocity products), W the Delassus matrix J M^-1 J^T of the footpads (refreshed by the
-simulation; its 3 x 3 blocks W_ii are each footpad's inverse effective mass) and F the contact
-forces of :mod:`uavland.contact` (Hertz normal force, elasto-plastic Stribeck friction). The
+servos, velocity products), W the Delassus matrix J M^-1 J^T of the footpads (at the step's
+start, :func:`uavland.aba.delassus`; its 3 x 3 blocks W_ii are each footpad's inverse effective
+mass) and F the contact forces of :mod:`uavland.contact` (Hertz normal force, elasto-plastic
+Stribeck friction). The
 terrain is its tangent plane under the footpad at the step's start. The sub-steps are the
 linearly implicit midpoint rule (second order, A-stable) on each footpad's 3-D system,
 coupled to the other footpads through their forces of the previous sub-step; touchdown is

@@ -1235,7 +1235,7 @@ def position_correction(
     M^-1 J^T c with W_cc c = e (each footpad's own block, :func:`uavland.aba.resolve_contacts`
     or ``pin.aba``), which puts the footpads where their contact integration put them. The
     footpad's acceleration a_p is the one the articulated dynamics gives to dv (not the
-    Delassus matrix of the last refresh), so that the correction vanishes exactly when the
+    Delassus matrix's prediction), so that the correction vanishes exactly when the
     footpad does not accelerate.
 
     Returns whether the correction moves any footpad by more than ``CORRECTION_FLOOR_M`` (the

@@ -627,7 +627,7 @@ def classify(
         vy: Horizontal speed along +y [m/s] (the paper's V_Y).
         timeout: Wall-clock budget of the run [s] (None: unlimited).
         profile: If given, where the wall time went is added to it [s], by piece
-            (``set_up``; ``stepping``: the compiled steps and the effective-mass refreshes;
+            (``set_up``; ``stepping``: the steps;
             ``logging``: the run's loop around them; ``stop_checks``; ``trajectory``: the
             run's preparation and its Trajectory; ``result``): kept out of the metrics, which
             are the same on every executor.

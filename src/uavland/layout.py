@@ -214,6 +214,8 @@ class Header(IntEnum):
     W_CORRECTION_FORCE = 82
     #: In work: small scratch (kernel.tmp_size).
     W_SCRATCH = 83
+    #: In work: the compiled Delassus matrix's scratch (:func:`uavland.aba.delassus_size`).
+    W_DELASSUS_SCRATCH = 84
 
 
 class Param(IntEnum):
@@ -235,6 +237,12 @@ class Param(IntEnum):
     DT = 6
     #: Servo law's implicitness [-].
     SERVO_THETA = 7
+    #: The Delassus matrix is recomputed once a joint or the base turned by more than this since
+    #: its last computation [rad] (``uavland.simulation.DELASSUS_ANGLE_TOLERANCE_RAD``).
+    DELASSUS_TOLERANCE = 8
+    #: ... and only while a footpad is within this of the terrain [m]
+    #: (``uavland.simulation.CONTACT_PROXIMITY_M``).
+    CONTACT_PROXIMITY = 9
 
 
 class ContactParam(IntEnum):

@@ -10,11 +10,12 @@ The stiff linear dampers are integrated implicitly so that large steps stay clea
 
 * the servos' derivative gain Kd enters the joint armature as dt Kd, so ABA solves
   (M + dt Kd) a = tau - C - Kd v: exactly backward Euler of the damping torque;
-* friction is integrated as a backward-Euler secant damper on each footpad with its tangential
-  inverse effective mass g_t = t^T (J M^-1 J^T) t, refreshed every 4 ms near contact from
-  ``pin.computeMinverse``: ``F = -c v / (1 + dt c g_t)`` with ``c = mu(|v|) F_n / |v|``, which never
-  exceeds mu_s F_n, tends to the explicit law when dt c g_t << 1, and stops a sticking footpad
-  in one step instead of making it chatter.
+* the footpads' contacts (Hertz normal force, elasto-plastic Stribeck friction) are integrated
+  on sub-steps of each step (:mod:`uavland.contact_step`) with the footpads' Delassus matrix
+  J M^-1 J^T, which the step computes from its own articulated-body factorization
+  (:func:`uavland.aba.delassus`) whenever a joint or the base turned by more than
+  ``DELASSUS_ANGLE_TOLERANCE_RAD`` since the last time, near contact; the reference path
+  computes the same matrix at the same steps from ``pin.computeMinverse``.
 
 Guards: NaN/Inf or a runaway velocity raise :class:`~uavland.errors.SimulationDiverged` with the
 time, the step and the offending coordinate (in the message and as fields), on both dynamics
@@ -44,9 +45,14 @@ from numpy.typing import ArrayLike, NDArray
 from uavland import _jitcache, contact_step, kernel
 from uavland.aba import advance as compiled_advance
 from uavland.aba import advance_logged as compiled_advance_logged
-from uavland.aba import advance_watched as compiled_advance_watched
 from uavland.aba import compute as compiled_compute
-from uavland.aba import refresh_due, spatial_accelerations
+from uavland.aba import (
+    delassus_computed,
+    delassus_due,
+    delassus_forget,
+    delassus_size,
+    spatial_accelerations,
+)
 from uavland.constants import DEFAULT_DT, STANDARD_GRAVITY
 from uavland.errors import (
     ContactError,
@@ -94,12 +100,8 @@ from uavland.vehicle.model import Vehicle
 
 #: A footpad may start this far inside the terrain [m] (round-off of a placement on the surface).
 INITIAL_PENETRATION_TOLERANCE_M = 1e-7
-#: Refresh period of the contact effective masses near contact [s]: the configuration barely
-#: changes in 4 ms (the implicit friction needs the right order, not the digits), and a refresh
-#: costs about two ABA calls.
-EFFECTIVE_MASS_REFRESH_S = 4e-3
-#: Effective masses are refreshed while a footpad is within this of the terrain [m]: farther
-#: than a footpad travels in one refresh period at 25 m/s.
+#: The footpads' Delassus matrix is computed while a footpad is within this of the terrain
+#: [m]: farther than a footpad travels in one step at any speed the step allows.
 CONTACT_PROXIMITY_M = 0.1
 #: The servos' damping is integrated by the theta-method with this theta: the derivative gain
 #: enters the joint armature as theta dt Kd, so ABA solves (M + theta dt Kd) a = tau - Kd v,
@@ -220,10 +222,12 @@ def pack_terrain(
     return out, field, report
 
 
-#: The effective masses depend on the joint angles and the base's orientation only (not on
-#: its position): a refresh is skipped while none of them moved by more than this [rad]
-#: since the last one, a relative change of the effective masses of the same order.
-REFRESH_ANGLE_TOLERANCE_RAD = 1e-3
+#: The Delassus matrix depends on the joint angles and the base's orientation only (not on
+#: its position): a step recomputes it (:func:`uavland.aba.delassus`, from the step's own
+#: articulated-body factorization) once one of them turned by more than this [rad] since its
+#: last computation, a relative change of the matrix of the same order. Moving, a step
+#: recomputes it; at rest, never.
+DELASSUS_ANGLE_TOLERANCE_RAD = 1e-5
 #: The forward-dynamics paths of :meth:`Simulation.run` (see :class:`Simulation`).
 DYNAMICS = ("compiled", "pinocchio")
 
@@ -707,6 +711,8 @@ class Simulation:
         params[Param.MAX_SPEED] = ph.max_speed
         params[Param.DT] = self.dt
         params[Param.SERVO_THETA] = SERVO_IMPLICIT
+        params[Param.DELASSUS_TOLERANCE] = DELASSUS_ANGLE_TOLERANCE_RAD
+        params[Param.CONTACT_PROXIMITY] = CONTACT_PROXIMITY_M
         ns = len(self.servo_idx)
         nc = len(contact_pts)
         na = len(abs_up)
@@ -809,6 +815,7 @@ class Simulation:
             (Header.W_CONTACT_FORCE, 3 * nc),
             (Header.W_CORRECTION_FORCE, 3 * nc),
             (Header.W_SCRATCH, kernel.tmp_size(nj)),
+            (Header.W_DELASSUS_SCRATCH, delassus_size(nc, model.nv, model.nq)),
         ):
             pk.work(slot, size)
         pk.work(Header.W_JOINT_ROT, 9 * nj)
@@ -1085,6 +1092,7 @@ class Simulation:
 
     def _clear_effective_masses(self) -> None:
         self._ginv[:] = 0.0
+        delassus_forget(self._ints, self._work)
 
     def stored_energy(self, q: NDArray[np.float64]) -> float:
         """Energy stored in the springs now, during or after :meth:`run` [J].
@@ -1257,7 +1265,6 @@ class Simulation:
             raise ParameterError(
                 "stop_on_overturn", f"needs a support polygon, three footpads or more, got {nc}"
             )
-        refresh_every = max(1, int(round(EFFECTIVE_MASS_REFRESH_S / dt)))
         reset = getattr(controller, "reset", None)
         if callable(reset):
             reset(self)
@@ -1284,16 +1291,11 @@ class Simulation:
         compiled = self.dynamics == "compiled"
         cout = self._cout
         energy = self._energy
-        refreshed_at: NDArray[np.float64] | None = None
-        # The first computation at the start, with the effective masses of a footpad near
-        # contact already in place (a touchdown start's first contact force needs them).
-        if float(np.max(depth, initial=-np.inf)) > -CONTACT_PROXIMITY_M:
-            kernel.kinematics(q, v, ints, reals, work)  # the refresh reads the placements
-            self.refresh_effective_masses(q)
-            refreshed_at = q.copy()
+        # The first computation at the start (its Delassus matrix in place before its first
+        # contact force: a touchdown start needs it).
         status = self._compute(packed, a, False)
         min_radius = float(np.min(radius)) if radius.size else math.inf
-        stepping = 0.0  # time in the compiled step and the effective-mass refresh [s]
+        stepping = 0.0  # time in the steps [s]
         n_logged = 0
         reason = "duration"
         calm = Settling(settle_speed, settle_time) if settle else None
@@ -1301,11 +1303,9 @@ class Simulation:
         overturn_time: float | None = None
         # the loop's constants as plain ints and floats (an IntEnum index costs 0.1 us)
         max_depth, status_slot = int(Energy.MAX_DEPTH), int(Energy.STATUS)
-        refresh_tolerance = REFRESH_ANGLE_TOLERANCE_RAD
         wall = time.perf_counter()
         k = 0
         next_log = 0
-        next_refresh = refresh_every
         next_control = 0 if controller is not None else n_steps + 1
         while True:
             if status:
@@ -1344,27 +1344,12 @@ class Simulation:
                 if calm is not None and calm.settled(t, v):
                     reason = "settled"
                     break
-            if k >= next_refresh:
-                if refresh_due(
-                    q,
-                    ints,
-                    work,
-                    refreshed_at if refreshed_at is not None else q,
-                    refreshed_at is not None,
-                    refresh_tolerance,
-                    CONTACT_PROXIMITY_M,
-                ):
-                    started = time.perf_counter()
-                    self.refresh_effective_masses(q)
-                    stepping += time.perf_counter() - started
-                    refreshed_at = q.copy()
-                next_refresh = k + refresh_every
             if k == next_control and controller is not None:
                 self._command(controller(t0 + k * dt, *self._read_only(q, v)), t0 + k * dt)
                 next_control = k + control_every
-            # The hot loop, up to the next log, refresh or control call: one compiled call for
-            # the whole block, or the reference path's calls step by step.
-            block = min(next_log, next_refresh, next_control) - k
+            # The hot loop, up to the next log or control call: one compiled call for the whole
+            # block, or the reference path's calls step by step.
+            block = min(next_log, next_control) - k
             # Several whole logging periods in one compiled call, logging the samples between
             # (none of them is a refresh, a control call, the end or a stop's sample): the
             # Python of a sample is most of what a landing costs beside its steps.
@@ -1373,7 +1358,6 @@ class Simulation:
                 due = stop_every - n_logged % stop_every if stops else n_steps
                 periods = min(
                     due,
-                    (next_refresh - k) // log_every,
                     (next_control - k) // log_every,
                     (n_steps - k) // log_every,
                 )
@@ -1420,32 +1404,7 @@ class Simulation:
                     break
                 continue
             started = time.perf_counter()
-            span = min(next_log, next_control) - k
-            if compiled and block == next_refresh - k and span > block:
-                # up to the next log or control call in one compiled call, which asks the
-                # refreshes due on the way and stops at the first (the loop then refreshes)
-                taken, failed = compiled_advance_watched(
-                    packed,
-                    a,
-                    ints,
-                    reals,
-                    work,
-                    span,
-                    block,
-                    refresh_every,
-                    refreshed_at if refreshed_at is not None else q,
-                    refreshed_at is not None,
-                    refresh_tolerance,
-                    CONTACT_PROXIMITY_M,
-                )
-                k += taken
-                if failed:
-                    status = int(energy[status_slot])
-                elif taken < span:
-                    next_refresh = k  # due here: the refresh above, at the next turn
-                else:  # the boundaries passed on the way were not due: the next one
-                    next_refresh += refresh_every * -(-(k - next_refresh) // refresh_every)
-            elif compiled:
+            if compiled:
                 failed = compiled_advance(packed, a, ints, reals, work, block)
                 status = int(energy[status_slot]) if failed else kernel.STATUS_OK
                 k += failed if failed else block
@@ -1573,6 +1532,9 @@ class Simulation:
         if status:
             return status
         a_free = pin.aba(self.model, self.data, q, v, tau)
+        if self.n_contacts and delassus_due(q, ints, reals, work):
+            self.refresh_effective_masses(q)  # at the compiled path's steps, from M^-1
+            delassus_computed(q, ints, work)
         if self.n_contacts:
             spatial_accelerations(np.asarray(a_free), ints, reals, work)
             kernel.foot_accelerations(ints, reals, work)

@@ -243,7 +243,7 @@ class Trajectory:
             "log_rate_hz": float(logged.get("log_rate", float("nan"))),
             "steps": int(logged["steps"]),
             "wall_time_s": float(logged["wall_time"]),
-            # of which the compiled steps and the effective-mass refreshes [s]
+            # of which the steps [s]
             "stepping_time_s": float(logged.get("stepping_time", float("nan"))),
             "stop_reason": logged["stop_reason"],
             # with Simulation.run(stop_on_overturn=True): the least stability distance over the

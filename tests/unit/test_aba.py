@@ -60,6 +60,9 @@ def _cases(name: str, request: pytest.FixtureRequest, assets: Path) -> Simulatio
     if name == "synthetic":
         vehicle = request.getfixturevalue("every_joint_vehicle")
         return Simulation(vehicle, Flat(), warn_stable_step=False)
+    if name == "synthetic_3_feet":
+        vehicle = request.getfixturevalue("every_joint_three_feet_vehicle")
+        return Simulation(vehicle, Flat(), warn_stable_step=False)
     try:
         path, feet = quadruped_urdf(name)
     except ModelError as exc:
@@ -92,6 +95,82 @@ def test_compiled_aba_equals_pinocchio(
         ref = pin.aba(model, data, q, v, tau)
         worst = max(worst, float(np.max(np.abs(a - ref)) / max(1.0, np.max(np.abs(ref)))))
     assert worst < ABA_REL_TOL, f"max relative difference {worst:.3g}"
+
+
+# The Delassus matrix from the articulated-body factorization against J M^-1 J^T from
+# Pinocchio's computeMinverse: the same matrix by two factorizations, so round-off of a few
+# dozen 6-vector updates on O(1) entries (1e-14 of max |W| is seen); 1e-10 keeps that margin
+# and catches a wrong term (a missing joint row, root term or lever arm is O(0.1) of W).
+DELASSUS_REL_TOL = 1e-10
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "paper_servo",
+        "paper_locked",
+        "conventional",
+        "quad_box",
+        "synthetic_3_feet",
+        "solo12",
+        "anymal",
+    ],
+)
+def test_compiled_delassus_equals_j_minverse_jt(
+    name: str, request: pytest.FixtureRequest, assets: Path
+) -> None:
+    """aba.delassus (every step, compiled) is the reference path's J computeMinverse J^T."""
+    sim = _cases(name, request, assets)
+    model = sim.model
+    engine = sim.engine_arrays()
+    reference = sim.engine_arrays()
+    assert sim.n_contacts >= 2  # off-diagonal blocks are exercised
+    rng = np.random.default_rng(RNG_SEED)
+    pin.seed(RNG_SEED)
+    a = np.zeros(model.nv)
+    worst = 0.0
+    for _ in range(N_STATES):
+        q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+        v = rng.normal(size=model.nv)
+        tau = rng.normal(size=model.nv)
+        for arrays in (engine, reference):
+            kernel.kinematics(q, v, *arrays.arrays)
+        compiled.aba_world(q, v, tau, a, *engine.arrays)
+        compiled.delassus(*engine.arrays)
+        sim.refresh_effective_masses(q, engine=reference)
+        w, ref = engine.contact_inverse_mass, reference.contact_inverse_mass
+        assert np.array_equal(w, w.T)
+        worst = max(worst, float(np.max(np.abs(w - ref)) / np.max(np.abs(ref))))
+    assert worst < DELASSUS_REL_TOL, f"max relative difference {worst:.3g}"
+
+
+def test_the_delassus_matrix_follows_the_configuration(paper_vehicle: Vehicle) -> None:
+    """A step recomputes it once a joint turned past the tolerance, and not at rest.
+
+    From a landing's state, one step of the compiled path leaves the matrix of that state;
+    a joint turned by twice the tolerance changes it, by half of it leaves it.
+    """
+    from uavland.simulation import DELASSUS_ANGLE_TOLERANCE_RAD as TOL
+
+    state, targets = touchdown_state(paper_vehicle, Flat(), vz=1.5, vy=0.0, start="touchdown")
+    sim = Simulation(paper_vehicle, Flat(), Physics.paper(), targets=targets)
+    sim.run(state, sim.dt)
+    first = sim.engine_arrays().contact_inverse_mass.copy()
+    assert np.max(np.abs(first)) > 1.0  # near contact: computed (1 / kg)
+    q = sim.to_model_q(state.q).copy()
+    engine = sim.engine_arrays()
+    ints, reals, work = engine.arrays
+    v, tau, a = np.zeros(sim.model.nv), np.zeros(sim.model.nv), np.zeros(sim.model.nv)
+    compiled.delassus_computed(q, ints, work)
+    knee = 7 + 2  # leg 1's knee in q
+    for turn, expected in ((0.5 * TOL, False), (2.0 * TOL, True)):
+        moved = q.copy()
+        moved[knee] += turn
+        kernel.kinematics(moved, v, ints, reals, work)
+        compiled.aba_world(moved, v, tau, a, ints, reals, work)
+        assert bool(compiled.delassus_due(moved, ints, reals, work)) is expected
+    compiled.delassus_forget(ints, work)
+    assert compiled.delassus_due(q, ints, reals, work)
 
 
 @pytest.mark.parametrize(

@@ -82,7 +82,7 @@ def test_every_table_numbers_its_slots_from_zero_without_gaps(table: type[IntEnu
 
 
 def test_the_widths_are_the_tables_sizes() -> None:
-    assert layout.HEADER_SIZE == len(Header) == 84
+    assert layout.HEADER_SIZE == len(Header) == 85
     assert layout.CONTACT_OUT_WIDTH == len(ContactOut)
     assert layout.ABSORBER_OUT_WIDTH == len(AbsorberOut)
     assert layout.ENERGY_WIDTH == len(Energy)
