@@ -63,12 +63,19 @@ from uavland.contact import (
 from uavland.layout import FRICTION_STATE_WIDTH, PEAK_WIDTH, ContactParam, FrictionState
 
 MODE_NONE, MODE_STICK, MODE_SLIP = -1.0, 0.0, 1.0
-#: Sub-steps are sized so that (sub-step) x (fastest contact rate) <= this [-]: the
-#: implicit midpoint rule then follows an exponential decay to 0.2 % per sub-step (its
-#: amplification (1 - x/2) / (1 + x/2) against exp(-x) at x = 0.25).
-SUBSTEP_RATE = 0.25
+#: Sub-steps are sized so that (sub-step) x (fastest contact rate) <= this [-] in a transient.
+#: The implicit midpoint rule follows an exponential decay to 0.2 % per sub-step at x = 0.25
+#: (its amplification (1 - x/2) / (1 + x/2) against exp(-x)); what sets 0.125 is friction. A
+#: sliding sub-step holds the limit of the slider's speed over the sub-step before, so a slide
+#: is first order in the sub-step (the onset of a slide is located inside its sub-step:
+#: ``SPLIT_MIN``): the flat vy = 1.5 m/s landing's steady roll at dt = 1e-4 is 0.0127, 0.0042,
+#: 0.0031 and 0.0025 deg at 0.25, 0.125, 0.0625 and 0.03125 (its dt -> 0 limit 0.0019 deg),
+#: the step drop's largest roll 0.2829, 0.2866, 0.2880 and 0.2889 deg. 0.125 puts the first
+#: within its 0.01 deg target at +10 to 20 % of a near-boundary landing's cost
+#: (``benchmarks/bench_dt.py``, docs/convergence.rst).
+SUBSTEP_RATE = 0.125
 #: An oscillation (an elastic rate sqrt(k g)) counts this many times a decay rate: at the
-#: transient's sub-steps, h omega = SUBSTEP_RATE / ELASTIC_WEIGHT = 0.1, where the midpoint
+#: transient's sub-steps, h omega = SUBSTEP_RATE / ELASTIC_WEIGHT = 0.05, where the midpoint
 #: rule's phase error per sub-step, (h omega)^2 / 12, is below 1e-3 [-].
 ELASTIC_WEIGHT = 2.5
 #: After the touchdown transient: sub-steps of at most this / rate [-]. The midpoint rule
@@ -87,8 +94,14 @@ TRANSIENT_TIME_CONSTANTS = 8.0
 #: A footpad whose depth changes by more than this fraction of itself in one step is in a
 #: transient (an impact's compression or rebound) [-].
 DEPTH_CHANGE_FRACTION = 0.02
-#: At most this many sub-steps per step (a cap on the cost of a very stiff contact).
-MAX_SUBSTEPS = 64
+#: At most this many sub-steps per step (a cap on the cost of a very stiff contact): a
+#: transient step resolves a contact up to dt x rate = MAX_SUBSTEPS x SUBSTEP_RATE = 16, as
+#: 64 sub-steps did at the former 0.25.
+MAX_SUBSTEPS = 128
+#: A sub-step is taken in two where its footpad starts to slide (:func:`_contact_substep`)
+#: unless the limit is reached within this fraction of its ends [-]: a shorter part changes
+#: nothing the sub-step's own error does not.
+SPLIT_MIN = 1e-3
 #: A footpad is lightly loaded, and may lift off, below this share of the vehicle's weight per
 #: footpad (m g / n): its steps take the fine sub-steps [-].
 LIGHT_LOAD_FRACTION = 0.5
@@ -382,74 +395,101 @@ def footpads_step(
                 if law == KELVIN_VOIGT and dd * rate > peak[PEAK_WIDTH * c]:  # the jump D delta_dot
                     peak[PEAK_WIDTH * c] = dd * rate
                     peak[PEAK_WIDTH * c + 1] = t_start + t_here
-            fn_, kn_, cn_ = touching_law(depth, rate, kk, dd, hc, law)
-            if fn_ > peak[PEAK_WIDTH * c]:
-                peak[PEAK_WIDTH * c] = fn_
-                peak[PEAK_WIDTH * c + 1] = t_start + t_here
-            px, py, pz = pos[o] + dp[o], pos[o + 1] + dp[o + 1], pos[o + 2] + dp[o + 2]
-            fx, fy, fz, diss, law_mid, depth_mid = _contact_substep(
-                remaining,
-                c,
-                px,
-                py,
-                pz,
-                wx,
-                wy,
-                wz,
-                ax,
-                ay,
-                az,
-                nx,
-                ny,
-                nz,
-                depth,
-                fn_,
-                kn_,
-                cn_,
-                wdel,
-                n3,
-                state_next,
-                par,
-                w,
-                dp,
-            )
-            dissipated += diss
-            # the peaks also at the sub-step's midpoint: the law's supremum and the depth's
-            fn_mid = law_mid
-            t_mid = t_start + t_here + 0.5 * remaining
-            if fn_mid > peak[PEAK_WIDTH * c]:
-                peak[PEAK_WIDTH * c] = fn_mid
-                peak[PEAK_WIDTH * c + 1] = t_mid
-            if depth_mid > peak[PEAK_WIDTH * c + 4]:
-                peak[PEAK_WIDTH * c + 4] = depth_mid
-                peak[PEAK_WIDTH * c + 5] = t_mid
-            # the mean force over the sub-step (zero before a touchdown inside it)
-            frac = remaining / h
-            fnow[o], fnow[o + 1], fnow[o + 2] = fx * frac, fy * frac, fz * frac
-            impulse[o] += remaining * fx
-            impulse[o + 1] += remaining * fy
-            impulse[o + 2] += remaining * fz
-            # the impulse's first moment about the step's start, int s F ds
-            arm = remaining * (t_here + 0.5 * remaining)
-            moment[o] += arm * fx
-            moment[o + 1] += arm * fy
-            moment[o + 2] += arm * fz
-            depth_end = depth0[c] - _dot(nx, ny, nz, dp[o], dp[o + 1], dp[o + 2])
-            if depth_end > peak[PEAK_WIDTH * c + 4]:
-                peak[PEAK_WIDTH * c + 4] = depth_end
-                peak[PEAK_WIDTH * c + 5] = t_start + t_here + remaining
-            # lift-off at the sub-step's end: the pad's spring lets go of what it held; the
-            # time where the depth crossed zero, interpolated on the sub-step
-            if depth_end <= 0.0:
-                frac0 = depth / (depth - depth_end) if depth > depth_end else 1.0
-                touch[2 * c + 1] = t_start + t_here + frac0 * remaining
-                zx = pos[o] + dp[o] - state_next[row + FrictionState.ANCHOR_X]
-                zy = pos[o + 1] + dp[o + 1] - state_next[row + FrictionState.ANCHOR_Y]
-                zz = pos[o + 2] + dp[o + 2] - state_next[row + FrictionState.ANCHOR_Z]
-                zn = _dot(zx, zy, zz, nx, ny, nz)
-                zx, zy, zz = zx - zn * nx, zy - zn * ny, zz - zn * nz
-                dissipated += 0.5 * kt * _dot(zx, zy, zz, zx, zy, zz)
-                state_next[row + FrictionState.MODE] = MODE_NONE
+            fnow[o] = fnow[o + 1] = fnow[o + 2] = 0.0
+            span = remaining  # the part of the sub-step taken now: all, or up to a split
+            split = True  # a split is asked of the first part only
+            part = 0
+            while span > 0.0:
+                fn_, kn_, cn_ = touching_law(depth, rate, kk, dd, hc, law)
+                if fn_ > peak[PEAK_WIDTH * c]:
+                    peak[PEAK_WIDTH * c] = fn_
+                    peak[PEAK_WIDTH * c + 1] = t_start + t_here
+                px, py, pz = pos[o] + dp[o], pos[o + 1] + dp[o + 1], pos[o + 2] + dp[o + 2]
+                fx, fy, fz, diss, law_mid, depth_mid, theta = _contact_substep(
+                    span,
+                    c,
+                    px,
+                    py,
+                    pz,
+                    w[o] if part else wx,
+                    w[o + 1] if part else wy,
+                    w[o + 2] if part else wz,
+                    ax,
+                    ay,
+                    az,
+                    nx,
+                    ny,
+                    nz,
+                    depth,
+                    fn_,
+                    kn_,
+                    cn_,
+                    wdel,
+                    n3,
+                    state_next,
+                    par,
+                    w,
+                    dp,
+                    split,
+                )
+                split = False
+                if theta > 0.0:  # sticks up to theta of the span, then slides: two parts
+                    span = theta * remaining
+                    continue
+                dissipated += diss
+                # the peaks also at the part's midpoint: the law's supremum and the depth's
+                t_mid = t_start + t_here + 0.5 * span
+                if law_mid > peak[PEAK_WIDTH * c]:
+                    peak[PEAK_WIDTH * c] = law_mid
+                    peak[PEAK_WIDTH * c + 1] = t_mid
+                if depth_mid > peak[PEAK_WIDTH * c + 4]:
+                    peak[PEAK_WIDTH * c + 4] = depth_mid
+                    peak[PEAK_WIDTH * c + 5] = t_mid
+                # the mean force over the sub-step (zero before a touchdown inside it)
+                frac = span / h
+                fnow[o] += fx * frac
+                fnow[o + 1] += fy * frac
+                fnow[o + 2] += fz * frac
+                impulse[o] += span * fx
+                impulse[o + 1] += span * fy
+                impulse[o + 2] += span * fz
+                # the impulse's first moment about the step's start, int s F ds
+                arm = span * (t_here + 0.5 * span)
+                moment[o] += arm * fx
+                moment[o + 1] += arm * fy
+                moment[o + 2] += arm * fz
+                depth_end = depth0[c] - _dot(nx, ny, nz, dp[o], dp[o + 1], dp[o + 2])
+                if depth_end > peak[PEAK_WIDTH * c + 4]:
+                    peak[PEAK_WIDTH * c + 4] = depth_end
+                    peak[PEAK_WIDTH * c + 5] = t_start + t_here + span
+                rest = remaining - span if part == 0 and span < remaining else 0.0
+                # lift-off at the part's end: the pad's spring lets go of what it held; the
+                # time where the depth crossed zero, interpolated on the part
+                if depth_end <= 0.0:
+                    frac0 = depth / (depth - depth_end) if depth > depth_end else 1.0
+                    touch[2 * c + 1] = t_start + t_here + frac0 * span
+                    zx = pos[o] + dp[o] - state_next[row + FrictionState.ANCHOR_X]
+                    zy = pos[o + 1] + dp[o + 1] - state_next[row + FrictionState.ANCHOR_Y]
+                    zz = pos[o + 2] + dp[o + 2] - state_next[row + FrictionState.ANCHOR_Z]
+                    zn = _dot(zx, zy, zz, nx, ny, nz)
+                    zx, zy, zz = zx - zn * nx, zy - zn * ny, zz - zn * nz
+                    dissipated += 0.5 * kt * _dot(zx, zy, zz, zx, zy, zz)
+                    state_next[row + FrictionState.MODE] = MODE_NONE
+                    if rest > 0.0:  # the rest of the sub-step in free flight
+                        dp[o] += rest * w[o] + 0.5 * rest * rest * ax
+                        dp[o + 1] += rest * w[o + 1] + 0.5 * rest * rest * ay
+                        dp[o + 2] += rest * w[o + 2] + 0.5 * rest * rest * az
+                        w[o], w[o + 1], w[o + 2] = (
+                            w[o] + rest * ax,
+                            w[o + 1] + rest * ay,
+                            w[o + 2] + rest * az,
+                        )
+                    break
+                t_here += span
+                span = rest
+                part = 1
+                depth = depth_end
+                rate = -_dot(nx, ny, nz, w[o], w[o + 1], w[o + 2])
         for k in range(n3):
             fprev[k] = fnow[k]
     for c in range(nc):
@@ -536,11 +576,17 @@ def _contact_substep(
     par: NDArray[np.float64],
     w: NDArray[np.float64],
     dp: NDArray[np.float64],
-) -> tuple[float, float, float, float, float, float]:
+    allow_split: bool,
+) -> tuple[float, float, float, float, float, float, float]:
     """One footpad in contact over one sub-step.
 
-    Returns its mean force (world, 3), the energy dissipated, and the normal law and the depth
-    at the sub-step's midpoint (for the peaks of the law and of the depth).
+    Returns its mean force (world, 3), the energy dissipated, the normal law and the depth
+    at the sub-step's midpoint (for the peaks of the law and of the depth), and 0; or, with
+    ``allow_split``, for a footpad that stuck over the sub-step before and whose tangential
+    force reaches the friction limit inside this one, the fraction of the sub-step where it
+    does (linear in the stick attempt's force, in (0, 1)) with nothing changed: the caller then
+    takes the sub-step in two, so that sliding starts where the limit is reached instead of
+    at a sub-step's start (a first-order error in the sub-step otherwise).
 
     First as sticking: the pad's spring (stretch z = P (p - anchor)) and damper with the normal
     law, all linearised, by the linearly implicit midpoint rule on the footpad's 3-D system
@@ -630,6 +676,22 @@ def _contact_substep(
         )
         cap = mu * fn_mid
         ft2 = ftx * ftx + fty * fty + ftz * ftz
+        if allow_split and st[row + FrictionState.MODE] == MODE_STICK:
+            # the stick attempt's tangential force and limit, linear over the sub-step: their
+            # margin g = |F_t| - mu F_n at its start (from the state), midpoint and end (the
+            # square roots only where the midpoint or the end is beyond the limit)
+            f0x, f0y, f0z = -kt * zx - ct * tx, -kt * zy - ct * ty, -kt * zz - ct * tz
+            e1x, e1y, e1z = 2.0 * ftx - f0x, 2.0 * fty - f0y, 2.0 * ftz - f0z
+            cap1 = mu * (2.0 * fn_mid - fn)
+            e12 = e1x * e1x + e1y * e1y + e1z * e1z
+            if ft2 > cap * cap or cap1 < 0.0 or e12 > cap1 * cap1:
+                g0 = math.sqrt(f0x * f0x + f0y * f0y + f0z * f0z) - mu * fn
+                g_mid = math.sqrt(ft2) - cap
+                g1 = math.sqrt(e12) - cap1
+                if g0 < 0.0 and (g1 > 0.0 or g_mid > 0.0):
+                    theta = g0 / (g0 - g1) if g1 > 0.0 else 0.5 * g0 / (g0 - g_mid)
+                    if SPLIT_MIN < theta < 1.0 - SPLIT_MIN:
+                        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, theta
         if ft2 <= cap * cap:  # sticks over the sub-step
             umx, umy, umz = wx + 0.5 * dwx, wy + 0.5 * dwy, wz + 0.5 * dwz
             umn = umx * nx + umy * ny + umz * nz
@@ -646,7 +708,7 @@ def _contact_substep(
             st[row + FrictionState.SLIP_Y] = 0.0
             st[row + FrictionState.SLIP_Z] = 0.0
             fx, fy, fz = fn_mid * nx + ftx, fn_mid * ny + fty, fn_mid * nz + ftz
-            return fx, fy, fz, diss, law_mid, d_mid
+            return fx, fy, fz, diss, law_mid, d_mid, 0.0
         # Slides: the friction force is the limit, along the pad's force, held over the
         # sub-step; the normal law stays implicit (the same midpoint rule without the pad's
         # spring and damper), and the limit follows its midpoint force.
@@ -748,4 +810,4 @@ def _contact_substep(
     dp[o] += dpx
     dp[o + 1] += dpy
     dp[o + 2] += dpz
-    return mx, my, mz, diss, law_mid, d_mid
+    return mx, my, mz, diss, law_mid, d_mid, 0.0

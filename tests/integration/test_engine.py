@@ -726,6 +726,40 @@ def test_a_sticking_bounce_converges(ball: Vehicle, scenario: str) -> None:
         assert np.linalg.norm(run(dt) - reference) < STICKING_BOUNCE_TOL_M
 
 
+# A footpad that starts to slide inside a sub-step slides from where its tangential force
+# reaches the limit (contact_step.SPLIT_MIN: the sub-step is taken in two), not from the next
+# sub-step's start. Then the settled steps' sub-step length no longer decides the friction:
+# the step drop's largest roll and rebound speed at the default dt with settled sub-steps 8
+# times finer move by 8.6e-6 deg and 6e-7 m/s (without the split: 4.5e-3 deg and 2.5e-4 m/s,
+# a first-order error in the sub-step). 1e-4 deg and 1e-5 m/s leave a margin of ten over the
+# first and sit 25 to 45 times below the second.
+SETTLED_ROLL_TOL_DEG = 1e-4
+SETTLED_SPEED_TOL_MPS = 1e-5
+
+
+def test_the_settled_sub_steps_do_not_decide_the_friction(
+    paper_vehicle: Vehicle, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from uavland import contact_step
+    from uavland.scenarios import drop_test
+
+    def step_drop() -> tuple[float, float]:
+        result = drop_test(
+            paper_vehicle, Step(step_height=0.05), vz=1.5, duration=0.6, log_rate=2500.0
+        )
+        roll = float(np.max(np.abs(result.trajectory.roll_deg)))
+        return roll, float(result.metrics["min_vertical_velocity_mps"])
+
+    roll, speed = step_drop()
+    monkeypatch.setattr(
+        contact_step, "SETTLED_SUBSTEP_RATE", contact_step.SETTLED_SUBSTEP_RATE / 8.0
+    )
+    roll_fine, speed_fine = step_drop()
+    assert roll > 0.2  # [deg]: the landing rolls (its largest roll comes at 0.32 s)
+    assert abs(roll - roll_fine) < SETTLED_ROLL_TOL_DEG, (roll, roll_fine)
+    assert abs(speed - speed_fine) < SETTLED_SPEED_TOL_MPS, (speed, speed_fine)
+
+
 # ---------------------------------------------------------------------------- quadruped
 SOLO_FEET = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
 SOLO_FOOT_RADIUS = 0.016  # [m], about solo's foot
@@ -1129,7 +1163,7 @@ def test_stop_on_overturn_needs_a_polygon(ball: Vehicle) -> None:
         sim.run(_ball_state(0.2), 0.01, stop_on_overturn=True)
 
 
-def test_the_refresh_test_is_the_angle_rule() -> None:
+def test_the_delassus_test_is_the_angle_rule() -> None:
     """kernel.moved: a joint or the base turned by more than the tolerance [rad]."""
     from uavland import kernel as engine
 

@@ -39,9 +39,12 @@ ABA_REL_TOL = 1e-10
 # Whole runs: the per-step difference above is amplified by the stiff contacts over thousands
 # of steps; 1.5e-11 m/s is seen after a second of landing; 1e-8 bounds it with that margin.
 # Both dynamics paths over a few steps from the same state: the same arithmetic in another
-# order (Pinocchio's ABA against the compiled one, 2e-13 apart), so round-off; 1e-9 (m, rad,
-# m/s, and relative for forces) leaves room for the stiff contact's amplification of it.
-PATH_TOL = 1e-9
+# order (Pinocchio's ABA against the compiled one, 2e-13 apart, and the Delassus matrix from
+# computeMinverse against the compiled factorization's, 2e-14 apart), so round-off, which the
+# stiff contact amplifies: 1.1e-9 m/s is seen on the slope; 1e-8 (m, rad, m/s, and relative
+# for forces) leaves a margin of nine and stays four orders below what one changed decision
+# of a step does (up to 1e-4: the test's docstring).
+PATH_TOL = 1e-8
 PATH_STATES = 40  # states along the landing
 PATH_STEPS = 3  # steps from each
 
