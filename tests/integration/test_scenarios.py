@@ -150,7 +150,7 @@ def test_conventional_gear_is_less_stable_than_the_adaptive(slope_deg: float, vy
     strict=True,
     reason="the paper's conventional gear overturns in both landing cases (at 1.8 s and "
     "0.4 s); uavland's rocks (up to 5.7 and 11.5 deg) but stays up with the calibrated "
-    "physics. Its flat-ground boundary is 2.535 m/s at mu_s = 2 and 2.525 m/s with the "
+    "physics. Its flat-ground boundary is 2.535 m/s at mu_s = 2 and 2.505 m/s with the "
     "fuselage's centre of mass 0.2 m higher (docs/validation.rst). This test flips to passing "
     "if a calibration reproduces the overturns.",
 )
