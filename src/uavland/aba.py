@@ -323,6 +323,45 @@ def _cholesky6_solve(lower: NDArray[np.float64], b: NDArray[np.float64]) -> None
         b[i] = s / lower[i, i]
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _factorization(
+    ints: NDArray[np.int64], work: NDArray[np.float64]
+) -> tuple[
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+]:
+    """The tree, the footpads' points and the last :func:`aba_world` factorization, as views.
+
+    (parent, joint type, velocity index, each footpad's point, each point's joint, the points'
+    world positions, S, U, D^-1, the root's Cholesky factor (6 x 6)): what the solves that
+    reuse the factorization read (:func:`resolve_contacts`, :func:`delassus`).
+    """
+    nj = ints[Header.N_JOINTS]
+    nv = ints[Header.NV]
+    nc = ints[Header.N_CONTACTS]
+    npt = ints[Header.N_POINTS]
+    return (
+        ints[ints[Header.I_PARENT] : ints[Header.I_PARENT] + nj],
+        ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj],
+        ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj],
+        ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc],
+        ints[ints[Header.I_POINT_JOINT] : ints[Header.I_POINT_JOINT] + npt],
+        work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt],
+        work[ints[Header.W_ABA_S] : ints[Header.W_ABA_S] + 6 * nv],
+        work[ints[Header.W_ABA_U] : ints[Header.W_ABA_U] + 6 * nv],
+        work[ints[Header.W_ABA_DINV] : ints[Header.W_ABA_DINV] + nv],
+        work[ints[Header.W_ABA_DROOT] : ints[Header.W_ABA_DROOT] + 36].reshape(6, 6),
+    )
+
+
 @nb.njit(cache=True, error_model="numpy")
 def resolve_contacts(
     ints: NDArray[np.int64],
@@ -337,20 +376,8 @@ def resolve_contacts(
     (U, D^-1 and the root's Cholesky factor) of the last :func:`aba_world` call, which depends
     on the configuration only: two light passes over the tree, no velocity terms, no gravity.
     """
-    nj = ints[Header.N_JOINTS]
-    nv = ints[Header.NV]
-    nc = ints[Header.N_CONTACTS]
-    npt = ints[Header.N_POINTS]
-    parent = ints[ints[Header.I_PARENT] : ints[Header.I_PARENT] + nj]
-    jtype = ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj]
-    idxv = ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj]
-    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
-    ptj = ints[ints[Header.I_POINT_JOINT] : ints[Header.I_POINT_JOINT] + npt]
-    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
-    S = work[ints[Header.W_ABA_S] : ints[Header.W_ABA_S] + 6 * nv]
-    U = work[ints[Header.W_ABA_U] : ints[Header.W_ABA_U] + 6 * nv]
-    dinv = work[ints[Header.W_ABA_DINV] : ints[Header.W_ABA_DINV] + nv]
-    droot = work[ints[Header.W_ABA_DROOT] : ints[Header.W_ABA_DROOT] + 36].reshape(6, 6)
+    nj, nv, nc = ints[Header.N_JOINTS], ints[Header.NV], ints[Header.N_CONTACTS]
+    parent, jtype, idxv, cpt, ptj, ppos, S, U, dinv, droot = _factorization(ints, work)
     pA = work[ints[Header.W_SOLVE_PA] : ints[Header.W_SOLVE_PA] + 6 * nj]
     A = work[ints[Header.W_SOLVE_SPATIAL_ACC] : ints[Header.W_SOLVE_SPATIAL_ACC] + 6 * nj]
     uu = work[ints[Header.W_SOLVE_UU] : ints[Header.W_SOLVE_UU] + nv]
@@ -500,20 +527,8 @@ def delassus(
     paper's UAV against 12.8 us for ``J computeMinverse J^T`` from Python
     (``benchmarks/bench_step.py``). ``tests/unit/test_aba.py`` checks it against the latter.
     """
-    nj = ints[Header.N_JOINTS]
-    nv = ints[Header.NV]
-    nc = ints[Header.N_CONTACTS]
-    npt = ints[Header.N_POINTS]
-    parent = ints[ints[Header.I_PARENT] : ints[Header.I_PARENT] + nj]
-    jtype = ints[ints[Header.I_JOINT_TYPE] : ints[Header.I_JOINT_TYPE] + nj]
-    idxv = ints[ints[Header.I_IDX_V] : ints[Header.I_IDX_V] + nj]
-    cpt = ints[ints[Header.I_CONTACT_POINT] : ints[Header.I_CONTACT_POINT] + nc]
-    ptj = ints[ints[Header.I_POINT_JOINT] : ints[Header.I_POINT_JOINT] + npt]
-    ppos = work[ints[Header.W_POINT_POS] : ints[Header.W_POINT_POS] + 3 * npt]
-    S = work[ints[Header.W_ABA_S] : ints[Header.W_ABA_S] + 6 * nv]
-    U = work[ints[Header.W_ABA_U] : ints[Header.W_ABA_U] + 6 * nv]
-    dinv = work[ints[Header.W_ABA_DINV] : ints[Header.W_ABA_DINV] + nv]
-    droot = work[ints[Header.W_ABA_DROOT] : ints[Header.W_ABA_DROOT] + 36].reshape(6, 6)
+    nv, nc = ints[Header.NV], ints[Header.N_CONTACTS]
+    parent, jtype, idxv, cpt, ptj, ppos, S, U, dinv, droot = _factorization(ints, work)
     base = ints[Header.W_DELASSUS_SCRATCH]
     crow = work[base : base + 3 * nc * nv]  # c_ij (3 per footpad and velocity coordinate)
     hroot = work[base + 3 * nc * nv : base + 3 * nc * nv + 18 * nc]  # H (6 x 3 per footpad)
