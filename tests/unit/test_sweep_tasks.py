@@ -185,16 +185,19 @@ def test_physics_from_dict_refuses_unknown_fields() -> None:
     assert Physics.from_dict({"gravity": 3.7}) == Physics(gravity=3.7)
 
 
-# Content keys of landings computed on commit 423b5eb, before the landing classifier moved to
-# uavland.landing and LandingTask could be built from a LandingSpec: a results store written
-# then must be reused as it is, so these must never change for the same uavland version and
-# engine revision (bump them only with ENGINE_REVISION or the version).
-PINNED_KEYS_423B5EB = {
-    "paper_flat_0": "503db47aabd9f260cbca244559299a30595a4271ac269a5f3cb78c85d43c2746",
-    "conventional_10deg": "266a52a8eacd4aa6fb7c9ac47e88e303a89b58d8794e3dc4988af1d480868431",
-    "mu2_14deg_uncertified": "46ed0b222ade88d738f236193ecf58e088d7d9a24c816f17af3c284aad472798",
+# Content keys of three landings for uavland 0.1.0 and engine revision 3 (computed at the
+# revision's bump; revision 2's were pinned on commit 423b5eb, before the landing classifier
+# moved to uavland.landing and LandingTask could be built from a LandingSpec, and held to the
+# bump): a results store written with them must be reused as it is, so they must never change
+# for the same uavland version and engine revision (bump them only with ENGINE_REVISION or
+# the version).
+PINNED_KEYS = {
+    "paper_flat_0": "737d5dffa9b07537d1d76695245de23b2fd1c7df2dc5eea553c98f318f5eed75",
+    "conventional_10deg": "bc910d4cc8e9881611e289b68fb09fa83515e9423a654ff8f00e5b68e9882752",
+    "mu2_14deg_uncertified": "d31430137399f1e6c4af2bd4496de145a78f15190b7a07be0b7364272ee05c43",
 }
-PINNED_FAMILY_423B5EB = "fbce96f6719bba8f3605cb01c332c7d2c7f24409fbea5fc6128b793c9075fdf8"
+PINNED_FAMILY = "4450470eaddbfad49f7c9ed05dfe0fb72789ce1612b06ff95c5a10bfaaefe065"
+PINNED_REVISION = 3
 
 
 def _pinned_specs() -> dict[str, tuple[object, float, float]]:
@@ -217,7 +220,7 @@ def _pinned_specs() -> dict[str, tuple[object, float, float]]:
     }
 
 
-def test_content_keys_are_those_of_commit_423b5eb() -> None:
+def test_content_keys_are_pinned_for_this_engine_revision() -> None:
     from uavland import __version__
     from uavland.calibration import with_friction
     from uavland.constants import ENGINE_REVISION
@@ -234,16 +237,16 @@ def test_content_keys_are_those_of_commit_423b5eb() -> None:
             certify=False,
         ),
     }
-    if __version__ != "0.1.0" or ENGINE_REVISION != 2:  # pragma: no cover - a new key space
+    if __version__ != "0.1.0" or ENGINE_REVISION != PINNED_REVISION:  # pragma: no cover
         pytest.skip("the pinned keys belong to another uavland version or engine revision")
     for name, (spec, slope, vy) in _pinned_specs().items():
         from_spec = LandingTask.from_spec(spec, slope, vy)  # type: ignore[arg-type]
-        assert created[name].key == PINNED_KEYS_423B5EB[name], name
-        assert from_spec.key == PINNED_KEYS_423B5EB[name], name
+        assert created[name].key == PINNED_KEYS[name], name
+        assert from_spec.key == PINNED_KEYS[name], name
         assert from_spec == created[name]
         # and back: the task's spec is the spec it was built from
         assert from_spec.spec.gear == spec.gear and from_spec.spec.vz == spec.vz  # type: ignore[attr-defined]
-    assert LandingTask.create(0.0, 0.0).family == PINNED_FAMILY_423B5EB
+    assert LandingTask.create(0.0, 0.0).family == PINNED_FAMILY
 
 
 def test_a_landing_spec_validates_like_a_task() -> None:
