@@ -72,7 +72,7 @@ generated: install
 	$(SENS) $(LUMPED) --vary friction.mu_s=1.2,2,5 --vary vehicle.fuselage_com_z=0.1 \
 		> $(GEN)/sensitivity_flat_lumped.txt
 
-# The time-step convergence study (docs/convergence.rst; about 15 min on two cores).
+# The time-step convergence study (docs/convergence.rst; 100 s on two cores on 2026-12-15).
 convergence: install
 	$(PY) benchmarks/bench_dt.py --write-docs
 

@@ -460,18 +460,20 @@ def delassus_due(
 ) -> bool:
     """Whether the step recomputes the Delassus matrix at q (kinematics done).
 
-    A footpad is within ``Param.CONTACT_PROXIMITY`` of the terrain (the step's deepest
-    footpad), and there is no matrix yet or a joint or the base turned by more than
-    ``Param.DELASSUS_TOLERANCE`` since its configuration (:func:`uavland.kernel.moved`).
+    There is no matrix yet (a run's first step computes one wherever the vehicle is); or a
+    footpad is within ``Param.CONTACT_PROXIMITY`` of the terrain and a joint or the base
+    turned by more than ``Param.DELASSUS_TOLERANCE`` since the matrix's configuration
+    (:func:`uavland.kernel.moved`). The depth is the deepest footpad's of the step before
+    (the step computes its own after this), a lag of one step.
     """
     prm = ints[Header.R_PARAMS]
-    if work[ints[Header.W_ENERGY] + Energy.MAX_DEPTH] <= -reals[prm + Param.CONTACT_PROXIMITY]:
-        return False
     nq = ints[Header.NQ]
     ref = ints[Header.W_DELASSUS_SCRATCH] + 3 * ints[Header.N_CONTACTS] * ints[Header.NV]
     ref += 18 * ints[Header.N_CONTACTS] + 27
     if work[ref + nq] == 0.0:
         return True
+    if work[ints[Header.W_ENERGY] + Energy.MAX_DEPTH] <= -reals[prm + Param.CONTACT_PROXIMITY]:
+        return False
     return kernel.moved(q, work[ref : ref + nq], reals[prm + Param.DELASSUS_TOLERANCE])
 
 

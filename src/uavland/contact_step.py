@@ -395,6 +395,7 @@ def footpads_step(
                 if law == KELVIN_VOIGT and dd * rate > peak[PEAK_WIDTH * c]:  # the jump D delta_dot
                     peak[PEAK_WIDTH * c] = dd * rate
                     peak[PEAK_WIDTH * c + 1] = t_start + t_here
+                w[o], w[o + 1], w[o + 2] = wx, wy, wz  # (a touchdown at the very end: all)
             fnow[o] = fnow[o + 1] = fnow[o + 2] = 0.0
             span = remaining  # the part of the sub-step taken now: all, or up to a split
             split = True  # a split is asked of the first part only
@@ -582,9 +583,10 @@ def _contact_substep(
 
     Returns its mean force (world, 3), the energy dissipated, the normal law and the depth
     at the sub-step's midpoint (for the peaks of the law and of the depth), and 0; or, with
-    ``allow_split``, for a footpad that stuck over the sub-step before and whose tangential
-    force reaches the friction limit inside this one, the fraction of the sub-step where it
-    does (linear in the stick attempt's force, in (0, 1)) with nothing changed: the caller then
+    ``allow_split``, for a footpad in the sticking mode (it stuck over the sub-step before, or
+    has just touched down) whose tangential force reaches the friction limit inside this one,
+    the fraction of the sub-step where it does (linear in the stick attempt's force, in
+    (0, 1)) with nothing changed: the caller then
     takes the sub-step in two, so that sliding starts where the limit is reached instead of
     at a sub-step's start (a first-order error in the sub-step otherwise).
 

@@ -100,8 +100,9 @@ from uavland.vehicle.model import Vehicle
 
 #: A footpad may start this far inside the terrain [m] (round-off of a placement on the surface).
 INITIAL_PENETRATION_TOLERANCE_M = 1e-7
-#: The footpads' Delassus matrix is computed while a footpad is within this of the terrain
-#: [m]: farther than a footpad travels in one step at any speed the step allows.
+#: The footpads' Delassus matrix is recomputed while a footpad is within this of the terrain
+#: [m] (the step before's depth): farther than a footpad travels in two steps of the default
+#: dt below 500 m/s; the first step of a run computes one wherever the vehicle is.
 CONTACT_PROXIMITY_M = 0.1
 #: The servos' damping is integrated by the theta-method with this theta: the derivative gain
 #: enters the joint armature as theta dt Kd, so ABA solves (M + theta dt Kd) a = tau - Kd v,
@@ -1351,7 +1352,7 @@ class Simulation:
             # block, or the reference path's calls step by step.
             block = min(next_log, next_control) - k
             # Several whole logging periods in one compiled call, logging the samples between
-            # (none of them is a refresh, a control call, the end or a stop's sample): the
+            # (none of them is a control call, the end or a stop's sample): the
             # Python of a sample is most of what a landing costs beside its steps.
             periods = 0
             if compiled and block == log_every and calm is None:

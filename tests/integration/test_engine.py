@@ -709,11 +709,11 @@ def test_first_order_convergence_in_dt(ball: Vehicle, scenario: str) -> None:
 
 
 # A bounce whose friction sticks (sliding at 0.3 m/s, stopped within the contact): where the
-# stick-slip transitions fall within a step makes the error constant erratic (x errors of
-# +4.4e-6 m at dt = 1e-4 and +1.25e-5 m at 5e-5 against -3.1e-5 and -1.5e-5 without the
-# transition: two first-order terms of opposite sign), so the order is not asserted; the
-# errors are: below 3e-5 m (0.1 % of the 3 cm travelled) at the default step and its half,
-# against dt / 32.
+# stick-slip transitions fall within a step makes the horizontal error erratic (x errors of
+# -8.7e-7 and +3.6e-6 m at dt = 1e-4 and 5e-5 with Hertz's law, -4.2e-6 and +7.6e-7 m with
+# Hunt-Crossley's: both signs), so the order is not asserted; the whole error, mostly the
+# bounce's first-order vertical one (1.9e-5 and 2.1e-5 m at 1e-4, halving at 5e-5), is below
+# 3e-5 m (0.1 % of the 3 cm travelled) at the default step and its half, against dt / 32.
 STICKING_BOUNCE_TOL_M = 3e-5
 
 

@@ -102,7 +102,7 @@ def test_compiled_aba_equals_pinocchio(
 
 # The Delassus matrix from the articulated-body factorization against J M^-1 J^T from
 # Pinocchio's computeMinverse: the same matrix by two factorizations, so round-off of a few
-# dozen 6-vector updates on O(1) entries (1e-14 of max |W| is seen); 1e-10 keeps that margin
+# dozen 6-vector updates on O(1) entries (2e-14 of max |W| is seen); 1e-10 keeps that margin
 # and catches a wrong term (a missing joint row, root term or lever arm is O(0.1) of W).
 DELASSUS_REL_TOL = 1e-10
 
@@ -150,8 +150,9 @@ def test_compiled_delassus_equals_j_minverse_jt(
 def test_the_delassus_matrix_follows_the_configuration(paper_vehicle: Vehicle) -> None:
     """A step recomputes it once a joint turned past the tolerance, and not at rest.
 
-    From a landing's state, one step of the compiled path leaves the matrix of that state;
-    a joint turned by twice the tolerance changes it, by half of it leaves it.
+    From a landing's state, one step of the compiled path leaves a matrix; with that state
+    recorded as the matrix's, a joint turned by twice the tolerance makes a recomputation
+    due, by half of it not; forgetting the matrix makes one due.
     """
     from uavland.simulation import DELASSUS_ANGLE_TOLERANCE_RAD as TOL
 
