@@ -454,6 +454,16 @@ def delassus_size(nc: int, nv: int, nq: int) -> int:
     return 3 * nc * nv + 18 * nc + 27 + nq + 2
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _delassus_record(ints: NDArray[np.int64]) -> int:
+    """Where, in work, the Delassus matrix's record starts (:func:`delassus_size`'s layout).
+
+    Its configuration (nq), then the flag and the count.
+    """
+    nc = ints[Header.N_CONTACTS]
+    return ints[Header.W_DELASSUS_SCRATCH] + 3 * nc * ints[Header.NV] + 18 * nc + 27
+
+
 @nb.njit(cache=True, error_model="numpy")
 def delassus_due(
     q: NDArray[np.float64], ints: NDArray[np.int64], reals: NDArray[np.float64], work: NDArray
@@ -468,8 +478,7 @@ def delassus_due(
     """
     prm = ints[Header.R_PARAMS]
     nq = ints[Header.NQ]
-    ref = ints[Header.W_DELASSUS_SCRATCH] + 3 * ints[Header.N_CONTACTS] * ints[Header.NV]
-    ref += 18 * ints[Header.N_CONTACTS] + 27
+    ref = _delassus_record(ints)
     if work[ref + nq] == 0.0:
         return True
     if work[ints[Header.W_ENERGY] + Energy.MAX_DEPTH] <= -reals[prm + Param.CONTACT_PROXIMITY]:
@@ -481,8 +490,7 @@ def delassus_due(
 def delassus_computed(q: NDArray[np.float64], ints: NDArray[np.int64], work: NDArray) -> None:
     """Record q as the configuration of the Delassus matrix (:func:`delassus_due`)."""
     nq = ints[Header.NQ]
-    ref = ints[Header.W_DELASSUS_SCRATCH] + 3 * ints[Header.N_CONTACTS] * ints[Header.NV]
-    ref += 18 * ints[Header.N_CONTACTS] + 27
+    ref = _delassus_record(ints)
     for i in range(nq):
         work[ref + i] = q[i]
     work[ref + nq] = 1.0
@@ -492,16 +500,15 @@ def delassus_computed(q: NDArray[np.float64], ints: NDArray[np.int64], work: NDA
 @nb.njit(cache=True, error_model="numpy")
 def delassus_forget(ints: NDArray[np.int64], work: NDArray) -> None:
     """No Delassus matrix yet: the next :func:`delassus_due` near contact is true."""
-    ref = ints[Header.W_DELASSUS_SCRATCH] + 3 * ints[Header.N_CONTACTS] * ints[Header.NV]
-    ref += 18 * ints[Header.N_CONTACTS] + 27 + ints[Header.NQ]
-    work[ref] = 0.0
-    work[ref + 1] = 0.0
+    flag = _delassus_record(ints) + ints[Header.NQ]
+    work[flag] = 0.0
+    work[flag + 1] = 0.0
 
 
+@nb.njit(cache=True, error_model="numpy")
 def delassus_count(ints: NDArray[np.int64], work: NDArray) -> int:
     """How many times the steps computed the Delassus matrix since :func:`delassus_forget`."""
-    ref = int(ints[Header.W_DELASSUS_SCRATCH]) + 3 * int(ints[Header.N_CONTACTS] * ints[Header.NV])
-    return int(work[ref + 18 * int(ints[Header.N_CONTACTS]) + 27 + int(ints[Header.NQ]) + 1])
+    return int(work[_delassus_record(ints) + ints[Header.NQ] + 1])
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -395,7 +395,7 @@ def footpads_step(
                 if law == KELVIN_VOIGT and dd * rate > peak[PEAK_WIDTH * c]:  # the jump D delta_dot
                     peak[PEAK_WIDTH * c] = dd * rate
                     peak[PEAK_WIDTH * c + 1] = t_start + t_here
-                w[o], w[o + 1], w[o + 2] = wx, wy, wz  # (a touchdown at the very end: all)
+                w[o], w[o + 1], w[o + 2] = wx, wy, wz  # the velocity at touchdown
             fnow[o] = fnow[o + 1] = fnow[o + 2] = 0.0
             span = remaining  # the part of the sub-step taken now: all, or up to a split
             split = True  # a split is asked of the first part only
@@ -412,9 +412,9 @@ def footpads_step(
                     px,
                     py,
                     pz,
-                    w[o] if part else wx,
-                    w[o + 1] if part else wy,
-                    w[o + 2] if part else wz,
+                    w[o],
+                    w[o + 1],
+                    w[o + 2],
                     ax,
                     ay,
                     az,

@@ -60,9 +60,21 @@ def test_validation_and_calibration_read_the_table() -> None:
     )
 
 
-# A literal that points beside the checkout: "../shared", 'parent / "shared"', or the shared
-# reference folder by name (this file names them only in the pattern below).
-_BESIDE = re.compile(r"\.\./shared|parent\s*/\s*[\"']shared|shared/reference|[\"']reference[\"']")
+# A literal that points beside the checkout: the parent folder's sibling that holds the
+# project's brief (up one level, then its name), the same through a Path's parent, or its
+# reference folder by name. The pattern is assembled from parts, so that no line of this
+# file is itself such a literal.
+_SIBLING = "sha" + "red"
+_BESIDE = re.compile(
+    r"\.\./"
+    + _SIBLING
+    + r"|parent\s*/\s*[\"']"
+    + _SIBLING
+    + "|"
+    + _SIBLING
+    + "/reference"
+    + r"|[\"']reference[\"']"
+)
 _SCANNED = ("src", "tests", "benchmarks", "examples", "docs", "Makefile", "pyproject.toml")
 
 
